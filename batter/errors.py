@@ -1,0 +1,16 @@
+"""One exception root for every error a user can cause."""
+
+
+class BatterError(Exception):
+    """Bad input or an impossible request. Its message is one line a user can act on.
+
+    Command-line tools print it on stderr and exit with code 2.
+    """
+
+
+def choose(kind: str, name: str, choices: "dict[str, object] | list[str] | tuple[str, ...]") -> str:
+    """Return ``name`` if it is one of ``choices``, else raise a BatterError listing them."""
+    if name not in choices:
+        valid = ", ".join(sorted(choices))
+        raise BatterError(f"unknown {kind} {name!r}; choose one of: {valid}")
+    return name

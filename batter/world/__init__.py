@@ -1,0 +1,1 @@
+"""The game world: MJCF, contacts, levels, goalies, sensors, referee and the game loop."""

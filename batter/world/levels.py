@@ -1,0 +1,92 @@
+"""Levels and rules as data: one table per rule set, no branches on level names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from batter.errors import BatterError, choose
+
+
+@dataclass(frozen=True)
+class Level:
+    """Everything that makes one level of one rule set."""
+
+    name: str
+    rules: str
+    amplitude: float
+    """Goalie sine amplitude A (m)."""
+    periods: tuple[float, float, float]
+    """Goalie periods P_1..P_3 (s)."""
+    time_limit: float
+    """Game length (s); the score is read then."""
+    random_phase: bool
+    """Draw each goalie's phase uniformly on [0, 2 pi) from the game's seed."""
+    middle_shift: bool
+    """Pull the goalies' start y toward the middle: y -> 0.7 y - 0.2."""
+    chase_speed: float
+    """Cap on a chasing goalie's speed (m/s); 0 turns the chase off."""
+    joint_slack: float
+    """Relative slack on the joint limits before a penalty (1)."""
+    speed_slack: float
+    """Factor on the speed limits before a penalty (1)."""
+    chase_anchor: str = "corner"
+    """Which part of the box a chase steers onto the ball's line: 'corner' (the original's
+    origin corner, its -y edge) or 'centre' (stricter)."""
+
+
+LEVEL_NAMES = ("easy", "medium", "hard")
+RULES = ("final", "report")
+
+_BASE = {
+    "easy": dict(amplitude=1.2, periods=(7.0, 9.0, 11.0), time_limit=60.0, chase_speed=0.3),
+    "medium": dict(amplitude=0.9, periods=(6.0, 8.0, 10.0), time_limit=50.0, chase_speed=0.4),
+    "hard": dict(amplitude=0.75, periods=(5.0, 6.5, 8.0), time_limit=40.0, chase_speed=0.5),
+}
+
+# The year the report was scored under: phase just i, no shift, no chase, a milder hard,
+# and limits without slack.
+_REPORT_HARD = dict(amplitude=0.6, periods=(6.5, 8.0, 9.5))
+
+
+def _build() -> dict[tuple[str, str], Level]:
+    table: dict[tuple[str, str], Level] = {}
+    for name, base in _BASE.items():
+        table[(name, "final")] = Level(
+            name=name,
+            rules="final",
+            amplitude=float(base["amplitude"]),  # type: ignore[arg-type]
+            periods=base["periods"],  # type: ignore[arg-type]
+            time_limit=float(base["time_limit"]),  # type: ignore[arg-type]
+            random_phase=True,
+            middle_shift=name == "hard",
+            chase_speed=float(base["chase_speed"]),  # type: ignore[arg-type]
+            joint_slack=0.001,
+            speed_slack=1.1,
+        )
+        report = dict(base, **(_REPORT_HARD if name == "hard" else {}))
+        table[(name, "report")] = Level(
+            name=name,
+            rules="report",
+            amplitude=float(report["amplitude"]),  # type: ignore[arg-type]
+            periods=report["periods"],  # type: ignore[arg-type]
+            time_limit=float(report["time_limit"]),  # type: ignore[arg-type]
+            random_phase=False,
+            middle_shift=False,
+            chase_speed=0.0,
+            joint_slack=0.0,
+            speed_slack=1.0,
+        )
+    return table
+
+
+LEVELS = _build()
+
+
+def get_level(name: str, rules: str = "final") -> Level:
+    """The level ``name`` under ``rules``; raises BatterError listing the choices."""
+    choose("level", name, LEVEL_NAMES)
+    choose("rules", rules, RULES)
+    level = LEVELS.get((name, rules))
+    if level is None:  # pragma: no cover - the table covers every pair
+        raise BatterError(f"no level {name!r} under rules {rules!r}")
+    return level

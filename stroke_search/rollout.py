@@ -1,0 +1,410 @@
+"""Noisy batched rollouts of candidate strokes, in C, across all cores.
+
+A rollout starts from one snapshot: the arm at rest in its home pose and the ball settled at
+its start, simulated once. The stroke's setpoints come from the same motion queue and servo
+formula that play uses; each rollout then gets its own perturbed model (noise presets).
+
+Two phases keep it fast without changing the physics that matters:
+
+1. The full scene (goalies moved off the field) runs until the ball is out of the arm's reach
+   for good, or the ball falls, or the time is up.
+2. From then on only the ball can move the ball, so a ball-only model with the same contact
+   parameters and gravity carries it on until it passes the goal line, stops or falls off.
+
+Both phases run in chunks through ``mujoco.rollout``, one MjData per thread, dropping the
+rollouts that have finished.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from batter.control import Setpoint
+from batter.world import tx90l
+from batter.world.contacts import ContactParams
+from batter.world.model import (
+    BALL_RADIUS,
+    BALL_START,
+    CONTROL_DT,
+    GOAL_LINE_X,
+    PHYSICS_DT,
+    SCORING_BOX,
+    SceneIndex,
+    load_model,
+    servo_ctrl,
+)
+from stroke_search.noise import NoisePreset, Perturbation, apply, draw
+
+LINES_X = np.array([2.0, 2.5, 3.0, 3.25])
+"""Goalie lines and the goal line (m)."""
+SHOULDER = tx90l.BASE_POSITION + tx90l.LINK_TRANSLATIONS[0] + np.array([0, 0, 0.23])
+"""Approximate centre of the arm's reach: joint 2's height above the base (m)."""
+REACH = float(np.sum(np.linalg.norm(tx90l.LINK_TRANSLATIONS[1:], axis=1)) + 0.2439 + 0.2)
+"""Radius from SHOULDER beyond which no arm pose reaches (m), with the bat and a margin."""
+STOP_SPEED = 0.05
+"""A ball slower than this after contact has stopped (m/s)."""
+HORIZON = 6.0
+"""Longest rollout from the decision (s)."""
+PATH_EVERY = 5
+"""Keep one ball position in this many physics steps for plots."""
+
+# Outcome codes of a rollout.
+SCORED, WIDE, POST, SHORT, FELL_OFF, NO_CONTACT = range(6)
+OUTCOME_NAMES = ("scored", "wide", "post", "short", "fell_off", "no_contact")
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """What the rollouts of one candidate did; arrays have one row per rollout."""
+
+    cross_t: np.ndarray
+    """(R, 4) time from the decision at which the ball crosses each line (s); NaN if never."""
+    cross_y: np.ndarray
+    """(R, 4) y at each crossing (m); NaN if never."""
+    speed: np.ndarray
+    """(R,) ball speed in the floor plane at the first goalie line (m/s); NaN if never."""
+    contact_t: np.ndarray
+    """(R,) time of first robot contact with the ball (s); NaN if none."""
+    early_contact: np.ndarray
+    """(R,) the robot touched the ball before its swing began."""
+    outcome: np.ndarray
+    """(R,) outcome code, see OUTCOME_NAMES."""
+    floor_contact: np.ndarray
+    """(R,) seconds the robot touched the floor or goal (s)."""
+    limit_time: np.ndarray
+    """(R,) seconds some joint was outside its limits (s)."""
+    speed_time: np.ndarray
+    """(R,) seconds some joint was over its speed limit (s)."""
+    paths: tuple[np.ndarray, ...]
+    """Per rollout, (k, 3) ball positions every PATH_EVERY physics steps (m)."""
+
+    @property
+    def n(self) -> int:
+        return len(self.outcome)
+
+
+def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIndex) -> np.ndarray:
+    """Actuator controls per physics step, (len * n_substeps, nu), held over each control step."""
+    q = np.array([s.q for s in setpoints])
+    qd = np.array([s.qd for s in setpoints])
+    ctrl = servo_ctrl(index, q, qd)
+    return np.repeat(ctrl, n_substeps, axis=0)
+
+
+def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
+    from batter.world.model import SCENE_XML
+
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    for a in list(spec.actuators):
+        spec.delete(a)
+    for s in list(spec.sensors):
+        spec.delete(s)
+    keep = {"floor", "post_left", "post_right", "crossbar"}
+    for p in list(spec.pairs):
+        if p.geomname2 not in keep:
+            spec.delete(p)
+    spec.delete(spec.body("link0"))
+    for i in (1, 2, 3):
+        spec.delete(spec.body(f"goalie{i}"))
+    model = spec.compile()
+    model.opt.timestep = physics_dt
+    from batter.world.contacts import apply_contacts
+
+    apply_contacts(model, contacts)
+    return model
+
+
+class RolloutEngine:
+    """Evaluates strokes under noise. Build once, call ``run`` many times."""
+
+    def __init__(
+        self,
+        contacts: ContactParams | None = None,
+        physics_dt: float = PHYSICS_DT,
+        threads: int | None = None,
+        chunk_steps: int = 100,
+    ) -> None:
+        self.contacts = contacts or ContactParams()
+        self.model = load_model(self.contacts, physics_dt)
+        for i in (1, 2, 3):  # the search has no goalies: park them far below the field
+            self.model.body_pos[self.model.body(f"goalie{i}").id] = (0.0, 10.0 * i, -20.0)
+        self.index = SceneIndex(self.model)
+        self.ball_model = _ball_only_model(self.contacts, physics_dt)
+        self.n_substeps = round(CONTROL_DT / physics_dt)
+        self.threads = threads or os.cpu_count() or 1
+        self.chunk = chunk_steps
+        self._datas = [mujoco.MjData(self.model) for _ in range(self.threads)]
+        self._ball_datas = [mujoco.MjData(self.ball_model) for _ in range(self.threads)]
+        self.snapshot, self.warmstart = self._settle()
+        self.steps = 0
+        """Physics steps simulated so far, both phases (for throughput figures)."""
+
+    def _settle(self) -> tuple[np.ndarray, np.ndarray]:
+        m, d = self.model, mujoco.MjData(self.model)
+        d.qpos[: tx90l.N_JOINTS] = tx90l.HOME
+        d.ctrl[: tx90l.N_JOINTS] = tx90l.HOME
+        a = self.index.ball_qpos
+        d.qpos[a : a + 3] = BALL_START
+        d.qpos[a + 3 : a + 7] = (1, 0, 0, 0)
+        for _ in range(round(2.0 / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+        d.time = 0.0
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.zeros(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, state, spec)
+        return state, d.qacc_warmstart.copy()
+
+    def perturbations(self, n: int, preset: NoisePreset, seed: int) -> list[Perturbation]:
+        rng = np.random.default_rng(seed)
+        return [draw(preset, rng, self.contacts) for _ in range(n)]
+
+    def run(
+        self, programs: list[list[Setpoint]], perturbations: list[Perturbation], swing_start: list[int]
+    ) -> list[RolloutResult]:
+        """Roll out every program under every perturbation.
+
+        ``swing_start[i]`` is the control step at which program i's swing begins; a touch
+        before it is an early contact. Rollout j of every program uses perturbation j, so
+        candidates are compared under the same draws.
+        """
+        n_r = len(perturbations)
+        n_p = len(programs)
+        b = n_p * n_r
+        sub = self.n_substeps
+        horizon = round(HORIZON / self.model.opt.timestep)
+        nu = self.model.nu
+        ctrl = np.zeros((b, horizon, nu))
+        for i, prog in enumerate(programs):
+            c = setpoints_to_ctrl(prog, sub, self.index)[:horizon]
+            block = np.empty((horizon, nu))
+            block[: len(c)] = c
+            block[len(c) :] = c[-1]
+            for j, p in enumerate(perturbations):
+                # The servo sees q + offset, so it drives the true joint to setpoint - offset.
+                ctrl[i * n_r + j] = block - p.encoder_offset
+        models = []
+        ball_models = []
+        for p in perturbations:
+            mm = _copy(self.model)
+            apply(mm, p, self.model)
+            models.append(mm)
+            bm = _copy(self.ball_model)
+            bm.opt.gravity[:] = p.gravity
+            from batter.world.contacts import apply_contacts
+
+            apply_contacts(bm, p.contacts)
+            ball_models.append(bm)
+
+        state0 = np.tile(self.snapshot, (b, 1))
+        qa = 1 + self.index.ball_qpos
+        for i in range(n_p):
+            for j, p in enumerate(perturbations):
+                row = i * n_r + j
+                state0[row, qa : qa + 2] += p.ball_offset
+                state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
+        swing = np.repeat(np.array(swing_start) * sub, n_r)
+        tracker = _Tracker(b, self.model.opt.timestep, swing)
+        self._phase_one(models, ctrl, state0, tracker, n_r)
+        self._phase_two(ball_models, tracker, n_r)
+        return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
+
+    def _phase_one(
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, state0: np.ndarray, tr: _Tracker, n_r: int
+    ) -> None:
+        m = self.model
+        nq = m.nq
+        qa = 1 + self.index.ball_qpos
+        va = 1 + nq + self.index.ball_qvel
+        horizon = ctrl.shape[1]
+        state = state0
+        active = np.arange(state.shape[0])
+        t0 = 0
+        warm = np.tile(self.warmstart, (len(active), 1))
+        while active.size and t0 < horizon:
+            n = min(self.chunk, horizon - t0)
+            out, sens = mujoco.rollout.rollout(
+                [models[k % n_r] for k in active],
+                self._datas,
+                state,
+                ctrl[active, t0 : t0 + n],
+                initial_warmstart=warm,
+            )
+            self.steps += out.shape[0] * n
+            ball = out[:, :, qa : qa + 3]
+            vel = out[:, :, va : va + 3]
+            q = out[:, :, 1 : 1 + tx90l.N_JOINTS]
+            qd = out[:, :, 1 + nq : 1 + nq + tx90l.N_JOINTS]
+            tr.observe_arm(active, t0, q, qd, sens)
+            tr.observe_ball(active, t0, ball, vel)
+            reach = np.linalg.norm(ball - SHOULDER, axis=-1) > REACH + BALL_RADIUS
+            swung = (t0 + n) > tr.swing[active] + 25 * self.n_substeps
+            leave = (reach[:, -1] & swung) | tr.done[active]
+            tr.handoff(active[leave & ~tr.done[active]], out[leave & ~tr.done[active], -1], qa, va)
+            keep = ~leave
+            active = active[keep]
+            state = out[keep, -1]
+            warm = np.zeros((len(active), m.nv))
+            t0 += n
+        tr.finish_timeouts(active)
+
+    def _phase_two(self, models: list[mujoco.MjModel], tr: _Tracker, n_r: int) -> None:
+        active = np.flatnonzero(tr.handed & ~tr.done)
+        if not active.size:
+            return
+        bm = self.ball_model
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.zeros((len(active), mujoco.mj_stateSize(bm, spec)))
+        state[:, 0] = tr.hand_t[active]
+        state[:, 1:8] = tr.hand_q[active]
+        state[:, 8:14] = tr.hand_v[active]
+        horizon = round(HORIZON / bm.opt.timestep)
+        t_step = tr.hand_step[active].copy()
+        nu = max(bm.nu, 0)
+        chunk = 4 * self.chunk
+        while active.size:
+            out, _ = mujoco.rollout.rollout(
+                [models[k % n_r] for k in active], self._ball_datas, state,
+                np.zeros((len(active), chunk, nu)), nstep=chunk,
+            )
+            self.steps += out.shape[0] * chunk
+            tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
+            t_step = t_step + chunk
+            over = t_step >= horizon
+            tr.finish_timeouts(active[over & ~tr.done[active]])
+            keep = ~tr.done[active] & ~over
+            active, state, t_step = active[keep], out[keep, -1], t_step[keep]
+
+
+def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
+    import copy
+
+    return copy.copy(model)
+
+
+class _Tracker:
+    """Accumulates per-rollout events as chunks come back."""
+
+    def __init__(self, b: int, dt: float, swing: np.ndarray) -> None:
+        self.dt = dt
+        self.swing = swing
+        self.cross_t = np.full((b, len(LINES_X)), np.nan)
+        self.cross_y = np.full((b, len(LINES_X)), np.nan)
+        self.speed = np.full(b, np.nan)
+        self.contact_t = np.full(b, np.nan)
+        self.early = np.zeros(b, dtype=bool)
+        self.outcome = np.full(b, -1)
+        self.done = np.zeros(b, dtype=bool)
+        self.floor = np.zeros(b)
+        self.limit = np.zeros(b)
+        self.fast = np.zeros(b)
+        self.handed = np.zeros(b, dtype=bool)
+        self.hand_t = np.zeros(b)
+        self.hand_step = np.zeros(b, dtype=int)
+        self.hand_q = np.zeros((b, 7))
+        self.hand_v = np.zeros((b, 6))
+        self.paths: list[list[np.ndarray]] = [[] for _ in range(b)]
+        self._last_x = np.full(b, -np.inf)
+        self._last_y = np.zeros(b)
+        self._last_t = np.zeros(b)
+        self._lo = tx90l.JOINT_LOWER
+        self._hi = tx90l.JOINT_UPPER
+        self._vmax = tx90l.MAX_SPEED * 1.1
+
+    def observe_arm(self, rows: np.ndarray, t0: int, q: np.ndarray, qd: np.ndarray, sens: np.ndarray) -> None:
+        touch = sens[:, :, 0] > 0
+        steps = t0 + np.arange(q.shape[1])
+        for k, r in enumerate(rows):
+            hits = np.flatnonzero(touch[k])
+            if hits.size and np.isnan(self.contact_t[r]):
+                self.contact_t[r] = (steps[hits[0]] + 1) * self.dt
+                if steps[hits[0]] < self.swing[r]:
+                    self.early[r] = True
+        self.floor[rows] += (sens[:, :, 7:11] > 0).any(axis=-1).sum(axis=1) * self.dt
+        outside = ((q < self._lo) | (q > self._hi)).any(axis=-1)
+        self.limit[rows] += outside.sum(axis=1) * self.dt
+        self.fast[rows] += (np.abs(qd) > self._vmax).any(axis=-1).sum(axis=1) * self.dt
+
+    def observe_ball(self, rows: np.ndarray, t0: int, ball: np.ndarray, vel: np.ndarray) -> None:
+        self.observe_ball_steps(rows, np.full(len(rows), t0), ball, vel)
+
+    def observe_ball_steps(self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray) -> None:
+        n = ball.shape[1]
+        for k, r in enumerate(rows):
+            if self.done[r]:
+                continue
+            p, v = ball[k], vel[k]
+            first = (-int(t0[k])) % PATH_EVERY
+            self.paths[r].append(p[first::PATH_EVERY].copy())
+            times = (t0[k] + 1 + np.arange(n)) * self.dt
+            x, y, z = p[:, 0], p[:, 1], p[:, 2]
+            prev_x = np.r_[self._last_x[r], x[:-1]]
+            prev_y = np.r_[self._last_y[r], y[:-1]]
+            prev_t = np.r_[self._last_t[r], times[:-1]]
+            for li, lx in enumerate(LINES_X):
+                if not np.isnan(self.cross_t[r, li]):
+                    continue
+                hit = np.flatnonzero((prev_x < lx) & (x >= lx))
+                if hit.size:
+                    h = hit[0]
+                    a = (lx - prev_x[h]) / (x[h] - prev_x[h])
+                    self.cross_t[r, li] = prev_t[h] + a * (times[h] - prev_t[h])
+                    self.cross_y[r, li] = prev_y[h] + a * (y[h] - prev_y[h])
+                    if li == 0:
+                        self.speed[r] = float(np.hypot(v[h, 0], v[h, 1]))
+            self._last_x[r], self._last_y[r], self._last_t[r] = x[-1], y[-1], times[-1]
+            (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
+            inside = (x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1)
+            end = None
+            if inside.any():
+                end = SCORED
+            elif (z < 0).any():
+                end = FELL_OFF
+            elif (x >= GOAL_LINE_X + 0.05).any():
+                end = WIDE
+            elif not np.isnan(self.contact_t[r]) and times[-1] > self.swing[r] * self.dt + 1.0:
+                speed = np.hypot(v[-1, 0], v[-1, 1])
+                if speed < STOP_SPEED:
+                    end = SHORT
+            if end is not None:
+                self._end(r, end)
+
+    def handoff(self, rows: np.ndarray, last: np.ndarray, qa: int, va: int) -> None:
+        self.handed[rows] = True
+        self.hand_t[rows] = last[:, 0]
+        self.hand_step[rows] = np.round(last[:, 0] / self.dt).astype(int)
+        self.hand_q[rows] = last[:, qa : qa + 7]
+        self.hand_v[rows] = last[:, va : va + 6]
+
+    def finish_timeouts(self, rows: np.ndarray) -> None:
+        for r in rows:
+            if not self.done[r]:
+                self._end(int(r), SHORT)
+
+    def _end(self, r: int, code: int) -> None:
+        if np.isnan(self.contact_t[r]):
+            code = NO_CONTACT
+        elif code == WIDE and not np.isnan(self.cross_y[r, 3]):
+            y = self.cross_y[r, 3]
+            if -1.1 - BALL_RADIUS < y < -1.05 + BALL_RADIUS or 1.1 - BALL_RADIUS < y < 1.15 + BALL_RADIUS:
+                code = POST
+        self.outcome[r] = code
+        self.done[r] = True
+
+    def result(self, rows: slice) -> RolloutResult:
+        return RolloutResult(
+            cross_t=self.cross_t[rows].copy(),
+            cross_y=self.cross_y[rows].copy(),
+            speed=self.speed[rows].copy(),
+            contact_t=self.contact_t[rows].copy(),
+            early_contact=self.early[rows].copy(),
+            outcome=self.outcome[rows].copy(),
+            floor_contact=self.floor[rows].copy(),
+            limit_time=self.limit[rows].copy(),
+            speed_time=self.fast[rows].copy(),
+            paths=tuple(np.concatenate(p) if p else np.zeros((0, 3)) for p in self.paths[rows]),
+        )
