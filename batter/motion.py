@@ -82,3 +82,14 @@ def program_setpoints(segments: list[Segment]) -> list[Setpoint]:
     while not queue.empty:
         out.append(queue.next())
     return out
+
+
+def frames_for_move(start: np.ndarray, end: np.ndarray, fraction: float = 0.6) -> int:
+    """Fewest control steps for a linear move that keeps every joint under ``fraction`` of its
+    usable speed: the speed limit, or the speed at which viscous joint friction alone would
+    eat the joint's whole torque limit, whichever is lower."""
+    from batter.world import tx90l
+
+    usable = np.minimum(tx90l.MAX_SPEED, tx90l.MAX_TORQUE / tx90l.VISCOUS_FRICTION)
+    seconds = float(np.max(np.abs(np.asarray(end) - np.asarray(start)) / (fraction * usable)))
+    return max(1, int(np.ceil(seconds / CONTROL_DT - 1e-9)))

@@ -7,9 +7,10 @@ import math
 from batter.world import tx90l
 
 HALF_PI = math.pi / 2
-PRE_STROKE_FRAMES = 15
-"""Frames to move from the rest pose to a prestroke pose (0.3 s): joint 6 of the right stroke
-turns 1.6 rad, which at its 380 deg/s limit takes 0.24 s."""
+PRE_STROKE_FRAMES = 20
+"""Frames to move from the rest pose to a prestroke pose (0.4 s). Joint 6 of the right stroke
+turns 1.6 rad; its viscous friction (2 N m s/rad) against its 10 N m torque limit caps it near
+5 rad/s, so 0.3 s would saturate it and leave it lagging at the swing."""
 
 HAND_TUNED: dict[str, dict[str, list[float]]] = {
     "left": {

@@ -10,6 +10,10 @@
   and knows no <include>) loads the very arm that MuJoCo simulates. The scene includes it.
   Inertias are solid-rod approximations around each link's segment, with the table's masses;
   joint damping and frictionloss are the original's viscous and dry joint friction.
+  The wrist joints carry armature (reflected rotor inertia) of 0.2, 0.1 and 0.02 kg m^2, that is
+  2 ms x their torque limit: a full-torque step then changes their speed by at most 1 rad/s.
+  Without it the paddle link's own 1.3e-4 kg m^2 about joint 6 makes the saturated servo flip
+  the joint's velocity sign every step (a numerical limit cycle), and the wrist freezes.
 -->
 <mujoco model="tx90l">
   <compiler angle="radian" autolimits="true"/>
@@ -36,15 +40,15 @@
             <inertial pos="0 0.078 0.055" mass="5" diaginertia="0.02 0.02 0.02"/>
             <geom name="link3" class="arm" size="0.065" fromto="0 0 0 -0.0002 0.156 0.11"/>
             <body name="link4" pos="-0.0002 0.156 0.11" xyaxes="1 0 0 0 0 -1">
-              <joint name="j4" class="arm" damping="40" frictionloss="1" range="-3.12414 3.12414"/>
+              <joint name="j4" class="arm" armature="0.2" damping="40" frictionloss="1" range="-3.12414 3.12414"/>
               <inertial pos="0 0.015 0.2" mass="5" diaginertia="0.07 0.07 0.006"/>
               <geom name="link4" class="arm" size="0.05" fromto="0 0 0.05 0.0008 0.0305 0.3952"/>
               <body name="link5" pos="0.0008 0.0305 0.3952" xyaxes="1 0 0 0 0 1">
-                <joint name="j5" class="arm" damping="5" frictionloss="0.1" range="-2.44346 2.00713"/>
+                <joint name="j5" class="arm" armature="0.1" damping="5" frictionloss="0.1" range="-2.44346 2.00713"/>
                 <inertial pos="0 0.07 0.015" mass="1" diaginertia="0.0025 0.001 0.0025"/>
                 <geom name="link5" class="arm" size="0.04" fromto="0 0 0 0 0.1 0.0305"/>
                 <body name="link6" pos="0 0.145 0.0305" xyaxes="1 0 0 0 0 -1">
-                  <joint name="j6" class="arm" damping="2" frictionloss="0.05" range="-3.12414 3.12414"/>
+                  <joint name="j6" class="arm" armature="0.02" damping="2" frictionloss="0.05" range="-3.12414 3.12414"/>
                   <inertial pos="0 0 0.122" mass="0.1" diaginertia="0.00062 0.0005 0.000128"/>
                   <geom name="bat" type="box" size="0.0153 0.0595 0.12195" pos="0 0 0.12195" contype="2" conaffinity="1" rgba="0.55 0.35 0.15 1" group="1"/>
                   <site name="flange" pos="0 0 0" size="0.01"/>

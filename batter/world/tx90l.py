@@ -47,6 +47,10 @@ KP = np.array([40000, 50000, 20000, 10000, 2000, 200], dtype=float)
 """Servo proportional gains (N m / rad)."""
 KD = np.array([1000, 2000, 700, 400, 50, 10], dtype=float)
 """Servo derivative gains (N m s / rad)."""
+VISCOUS_FRICTION = np.array([100, 100, 70, 40, 5, 2], dtype=float)
+"""Joint viscous friction (N m s / rad), the MJCF's joint damping."""
+DRY_FRICTION = np.array([5, 5, 3, 1, 0.1, 0.05])
+"""Joint dry friction (N m), the MJCF's frictionloss."""
 
 HOME = np.array([1.0, -0.98, 1.32, math.pi / 2, 0.0, 0.0])
 """The report's rest pose (postrecovery), which is also the centre prestroke (rad)."""

@@ -1,0 +1,253 @@
+"""The robot: a finite state machine over the estimator, predictors, chooser and motion queue.
+
+States, as in the report, each with integer substates:
+
+* ``precycle``: move to the rest pose; then ``waiting``.
+* ``waiting``: estimate, predict; when the ball is ready and the chooser finds an open shot,
+  queue that stroke's setup and go to ``pre_stroke``.
+* ``pre_stroke``: moving to the prestroke pose (0), then settling there (1); when settled,
+  check the shot again and swing (``stroke``), or give it up (back to ``waiting``).
+* ``stroke``: the swing itself.
+* ``pre_recover``, ``recover``: poststroke -> prerecovery -> rest pose; then ``waiting``.
+* ``user``: under user control (a key in the viewer, or ``enter_user``); ``leave_user``
+  resumes through ``precycle``.
+
+A transition out of a moving state happens only once the queue is done and the sensed
+configuration is within ``q_tol`` of the target and every joint is slower than ``qd_tol``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from batter.chooser import Chooser, Shot
+from batter.control import Observation, Setpoint
+from batter.estimator import Estimate, StateEstimator
+from batter.motion import MotionQueue, Segment
+from batter.predictor import SinePredictor
+from batter.strokes import StrokeTable
+from batter.world.levels import Level
+
+STATES = ("precycle", "waiting", "pre_stroke", "stroke", "pre_recover", "recover", "user")
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Tunables of the robot."""
+
+    q_tol: float = 0.02
+    """Largest joint error at a transition (rad)."""
+    qd_tol: float = 0.15
+    """Largest joint speed at a transition (rad/s)."""
+    threshold: float = 0.05
+    """Least clearance worth a shot (m)."""
+    sigma_k: float = 2.0
+    """Spreads of the stroke tables counted into a clearance (1)."""
+    settle_limit: int = 15
+    """Control steps to wait for the prestroke pose to settle before giving up the shot."""
+    outlier_m: float = 0.06
+    """A goalie sample this far from its fit is taken as chasing and kept out of the fit (m)."""
+    precycle_frames: int = 25
+
+
+@dataclass
+class ShotLog:
+    """What the robot decided, for reports."""
+
+    t: float
+    shot: Shot
+    swung: bool = True
+
+
+@dataclass
+class Robot:
+    """The Event C robot. Implements the game's Controller protocol."""
+
+    strokes: Sequence[StrokeTable]
+    level: Level
+    config: RobotConfig = field(default_factory=RobotConfig)
+
+    def __post_init__(self) -> None:
+        self.estimator = StateEstimator()
+        self.predictor = SinePredictor()
+        self.chooser = Chooser(
+            self.strokes, self.level.chase_speed, self.level.chase_anchor,
+            self.config.threshold, self.config.sigma_k,
+        )
+        self._by_name = {s.name: s for s in self.strokes}
+        self.rest = np.array(self.strokes[0].pose("postrecovery"))
+        self.queue = MotionQueue(self.rest)
+        self._state = "precycle"
+        self.substate = 0
+        self._started = False
+        self._resume = "precycle"
+        self._shot: Shot | None = None
+        self._pending: list[Segment] = []
+        self._settle = 0
+        self._residuals: list[deque[float]] = [deque(maxlen=5) for _ in range(3)]
+        self.shots: list[ShotLog] = []
+        self.last_estimate: Estimate | None = None
+        self.transitions: list[tuple[float, str]] = []
+        """(time (s), state entered), in order."""
+        self._t = 0.0
+
+    # --- the Controller protocol -----------------------------------------------------------
+
+    @property
+    def state(self) -> str:
+        return self._state
+
+    def step(self, obs: Observation) -> Setpoint:
+        self._t = obs.t
+        est = self.estimator.update(obs.t, obs.blobs)
+        self.last_estimate = est
+        self._learn(est)
+        if not self._started:
+            self._started = True
+            self.queue.push(Segment(obs.q, self.rest, self.config.precycle_frames, "precycle"))
+        handler = getattr(self, f"_on_{self._state}")
+        handler(obs, est)
+        return self.queue.next()
+
+    # --- user control ----------------------------------------------------------------------
+
+    def enter_user(self) -> None:
+        """Stop the game logic and hold the current target until ``leave_user``."""
+        if self._state != "user":
+            self.queue.clear()
+            self._goto("user")
+
+    def leave_user(self) -> None:
+        if self._state == "user":
+            self._started = False  # re-enter precycle from wherever the arm is
+            self._goto("precycle")
+
+    def user_move(self, q: np.ndarray, frames: int = 25) -> None:
+        """In the user state, move to ``q`` over ``frames`` steps."""
+        if self._state == "user":
+            self.queue.push(Segment(self.queue.target, np.asarray(q, dtype=float), frames, "user"))
+
+    # --- states ----------------------------------------------------------------------------
+
+    def _on_precycle(self, obs: Observation, est: Estimate) -> None:
+        if self._arrived(obs):
+            self._goto("waiting")
+
+    def _on_waiting(self, obs: Observation, est: Estimate) -> None:
+        if not est.ball_ready:
+            self.substate = 0
+            return
+        self.substate = 1
+        shot = self._choose(obs.t)
+        if shot is None:
+            return
+        table = self._by_name[shot.stroke]
+        segments = table.segments(self.queue.target)
+        self.queue.push(segments[0])
+        self.queue.push(segments[1])
+        self._pending = segments[2:]
+        self._shot = shot
+        self._settle = 0
+        self.shots.append(ShotLog(obs.t, shot))
+        self._goto("pre_stroke")
+
+    def _on_pre_stroke(self, obs: Observation, est: Estimate) -> None:
+        if not self.queue.empty:
+            return
+        self.substate = 1
+        if not self._arrived(obs):
+            self._settle += 1
+            if self._settle <= self.config.settle_limit:
+                return
+        if self._settle > 0:
+            # Late: the table's timing no longer holds. Swing only if still clear, else give up.
+            assert self._shot is not None
+            table = self._by_name[self._shot.stroke]
+            # Swinging now is a decision taken setup_time ago, as far as the table's times go.
+            equivalent = obs.t - table.setup_time
+            again = next(
+                s for s in self.chooser.evaluate(equivalent, self._sine, self._offsets(obs.t))
+                if s.stroke == table.name
+            )
+            if again.clearance <= self.config.threshold or self._settle > self.config.settle_limit:
+                self.shots[-1].swung = False
+                self.queue.push(Segment(self.queue.target, self.rest, self.config.precycle_frames, "precycle"))
+                self._pending = []
+                self._goto("precycle")
+                return
+        self.queue.push(self._pending[0])
+        self._goto("stroke")
+
+    def _on_stroke(self, obs: Observation, est: Estimate) -> None:
+        if self.queue.empty:
+            self.queue.push(self._pending[1])
+            self._goto("pre_recover")
+
+    def _on_pre_recover(self, obs: Observation, est: Estimate) -> None:
+        if self.queue.empty and self._arrived(obs, loose=True):
+            self.queue.push(self._pending[2])
+            self._goto("recover")
+
+    def _on_recover(self, obs: Observation, est: Estimate) -> None:
+        if self._arrived(obs):
+            self._pending = []
+            self._goto("waiting")
+
+    def _on_user(self, obs: Observation, est: Estimate) -> None:
+        self.substate = 0 if self.queue.empty else 1
+
+    # --- helpers ---------------------------------------------------------------------------
+
+    def _goto(self, state: str) -> None:
+        self._state = state
+        self.substate = 0
+        self.transitions.append((self._t, state))
+
+    def _arrived(self, obs: Observation, loose: bool = False) -> bool:
+        if not self.queue.empty:
+            return False
+        tol = self.config.q_tol * (5 if loose else 1)
+        qd_tol = self.config.qd_tol * (10 if loose else 1)
+        err = np.abs(obs.q - self.queue.target)
+        return bool(np.all(err < tol) and np.all(np.abs(obs.qd) < qd_tol))
+
+    def _learn(self, est: Estimate) -> None:
+        for i in range(3):
+            y = est.goalie_y[i]
+            if not np.isfinite(y):
+                continue
+            name = f"goalie{i + 1}"
+            fit = self.predictor.fits.get(name)
+            if fit is not None:
+                r = y - float(fit(est.t))
+                self._residuals[i].append(r)
+                if abs(r) > max(self.config.outlier_m, 6 * fit.rms):
+                    continue  # a chase offset: not the sine
+            self.predictor.add_point(est.t, {name: y})
+
+    def _sine(self, i: int, times: np.ndarray) -> np.ndarray:
+        name = f"goalie{i + 1}"
+        fit = self.predictor.fit(name)
+        if fit is None:
+            return np.full(len(times), np.nan)
+        return np.asarray(fit(times))
+
+    def _offsets(self, t: float) -> np.ndarray:
+        out = np.zeros(3)
+        for i in range(3):
+            r = self._residuals[i]
+            if len(r) >= 3:
+                m = float(np.median(r))
+                out[i] = m if abs(m) > self.config.outlier_m / 2 else 0.0
+        return out
+
+    def _choose(self, t: float) -> Shot | None:
+        for i in range(3):
+            if self.predictor.fit(f"goalie{i + 1}") is None:
+                return None
+        return self.chooser.choose(t, self._sine, self._offsets(t))
+

@@ -1,0 +1,233 @@
+"""Predictors: learn from (time, value) samples, then predict a value at a future time.
+
+``Predictor`` is the interface of the report: ``add_point(t, observation)`` stores one
+observation, a mapping from names to numbers, and ``predict(t, name)`` returns the best guess
+of ``name`` at time ``t``. ``LinearPredictor`` extrapolates a line; ``SinePredictor`` fits
+A sin(B t + C) + D with scipy's ``curve_fit``, warm-started from its cache.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import OptimizeWarning, curve_fit
+
+
+class Predictor(ABC):
+    """Keeps a bounded history per name and predicts from it."""
+
+    def __init__(self, window: int) -> None:
+        self.window = window
+        """Samples kept per name."""
+        self._t: dict[str, deque[float]] = {}
+        self._v: dict[str, deque[float]] = {}
+
+    def add_point(self, t: float, observation: Mapping[str, float]) -> None:
+        """Store ``observation`` (name -> value) seen at time ``t`` (s); NaNs are skipped."""
+        for name, value in observation.items():
+            if value is None or not math.isfinite(value):
+                continue
+            self._t.setdefault(name, deque(maxlen=self.window)).append(t)
+            self._v.setdefault(name, deque(maxlen=self.window)).append(float(value))
+
+    def history(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        return np.array(self._t.get(name, ())), np.array(self._v.get(name, ()))
+
+    def count(self, name: str) -> int:
+        return len(self._t.get(name, ()))
+
+    @abstractmethod
+    def predict(self, t: float, name: str) -> float:
+        """Best guess of ``name`` at time ``t`` (s); NaN when it cannot tell yet."""
+
+
+class LinearPredictor(Predictor):
+    """Least-squares line through the last ``window`` samples."""
+
+    def __init__(self, window: int = 10) -> None:
+        super().__init__(window)
+
+    def predict(self, t: float, name: str) -> float:
+        ts, vs = self.history(name)
+        if ts.size == 0:
+            return math.nan
+        if ts.size == 1 or np.ptp(ts) == 0:
+            return float(vs[-1])
+        slope, intercept = np.polyfit(ts - ts[-1], vs, 1)
+        return float(intercept + slope * (t - ts[-1]))
+
+
+@dataclass(frozen=True)
+class SineFit:
+    """A fitted A sin(B t + C) + D."""
+
+    a: float
+    """Amplitude (units of the value)."""
+    b: float
+    """Angular frequency (rad/s)."""
+    c: float
+    """Phase (rad)."""
+    d: float
+    """Offset (units of the value)."""
+    t_fit: float
+    """Time of the newest sample in the fit (s)."""
+    rms: float
+    """RMS residual of the fit (units of the value)."""
+
+    def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
+        return self.a * np.sin(self.b * t + self.c) + self.d
+
+    @property
+    def period(self) -> float:
+        return 2 * math.pi / abs(self.b)
+
+
+def _sine(t: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
+    return a * np.sin(b * t + c) + d
+
+
+class SinePredictor(Predictor):
+    """Fits A sin(B t + C) + D per name, refitting at most every ``refit_every`` seconds.
+
+    * First guesses come from the history itself: the FFT peak (refined by a parabola through
+      the peak bins) gives B, the spread gives A and D, the peak bin's phase gives C.
+    * Each later fit starts from the cached solution, so it converges in a few iterations.
+    * ``maxfev`` bounds each fit's work. When a fit fails or fits worse than the cached one
+      would, the cache stays: a failed fit never loses the last good prediction.
+    * Until ``min_span`` seconds of history exist, it predicts with a line.
+    """
+
+    def __init__(
+        self,
+        window: int = 500,
+        min_span: float = 1.5,
+        refit_every: float = 0.2,
+        maxfev: int = 200,
+        period_bounds: tuple[float, float] = (1.0, 30.0),
+    ) -> None:
+        super().__init__(window)
+        self.min_span = min_span
+        self.refit_every = refit_every
+        self.maxfev = maxfev
+        self.period_bounds = period_bounds
+        self.fits: dict[str, SineFit] = {}
+        self.failures = 0
+        """Fits that raised or were rejected (for diagnostics)."""
+        self._fallback = LinearPredictor()
+        self._refit_budget = 1
+
+    def add_point(self, t: float, observation: Mapping[str, float]) -> None:
+        super().add_point(t, observation)
+        self._fallback.add_point(t, observation)
+        self._refit_budget = 1  # one refit per new sample: the fits of several names stagger
+
+    def fit(self, name: str) -> SineFit | None:
+        """The current fit of ``name``, refitting when due; None while history is too short."""
+        times = self._t.get(name)
+        if times is None or len(times) < 8 or times[-1] - times[0] < self.min_span:
+            return None
+        cached = self.fits.get(name)
+        if cached is not None:
+            age = times[-1] - cached.t_fit
+            if age < self.refit_every or (self._refit_budget <= 0 and age < 3 * self.refit_every):
+                return cached
+        self._refit_budget -= 1
+        ts, vs = self.history(name)
+        guesses = [self._cached_guess(cached)] if cached is not None else []
+        guesses.append(self.initial_guess(ts, vs))
+        best = None
+        for p0 in guesses:
+            candidate = self._fit(ts, vs, p0)
+            if candidate is not None and (best is None or candidate.rms < best.rms):
+                best = candidate
+            if best is not None and cached is not None and best.rms < 2 * _noise_floor(vs):
+                break
+        if best is None:
+            self.failures += 1
+            return cached
+        self.fits[name] = best
+        return best
+
+    def predict(self, t: float, name: str) -> float:
+        f = self.fit(name)
+        if f is None:
+            return self._fallback.predict(t, name)
+        return float(f(t))
+
+    def initial_guess(self, ts: np.ndarray, vs: np.ndarray) -> tuple[float, float, float, float]:
+        """(A, B, C, D) from the FFT of the history resampled on a uniform grid."""
+        n = max(64, 4 * len(ts))
+        grid = np.linspace(ts[0], ts[-1], len(ts))
+        v = np.interp(grid, ts, vs)
+        d = float(np.mean(v))
+        spec = np.fft.rfft(v - d, n=n)
+        freqs = np.fft.rfftfreq(n, d=(grid[1] - grid[0]))
+        lo, hi = 1.0 / self.period_bounds[1], 1.0 / self.period_bounds[0]
+        band = np.flatnonzero((freqs >= lo) & (freqs <= hi))
+        if band.size == 0:
+            band = np.arange(1, len(freqs))
+        k = int(band[np.argmax(np.abs(spec[band]))])
+        if 0 < k < len(spec) - 1:
+            m0, m1, m2 = np.abs(spec[k - 1 : k + 2])
+            denom = m0 - 2 * m1 + m2
+            shift = 0.5 * (m0 - m2) / denom if denom != 0 else 0.0
+        else:
+            shift = 0.0
+        f = max((k + shift) * (freqs[1] - freqs[0]), lo)
+        b = 2 * math.pi * f
+        a = max(float(np.std(v)) * math.sqrt(2), 1e-6)
+        # Phase by least squares on sin/cos at that frequency: exact for a clean sine.
+        basis = np.column_stack([np.sin(b * ts), np.cos(b * ts)])
+        (s, c), *_ = np.linalg.lstsq(basis, vs - d, rcond=None)
+        a = max(math.hypot(s, c), 1e-6)
+        return (a, b, math.atan2(c, s), d)
+
+    def _cached_guess(self, f: SineFit) -> tuple[float, float, float, float]:
+        return (f.a, f.b, f.c, f.d)
+
+    def _fit(self, ts: np.ndarray, vs: np.ndarray, p0: tuple[float, float, float, float]) -> SineFit | None:
+        b_lo = 2 * math.pi / self.period_bounds[1]
+        b_hi = 2 * math.pi / self.period_bounds[0]
+        a0, b0, c0, d0 = p0
+        if a0 < 0:
+            a0, c0 = -a0, c0 + math.pi
+        if b0 < 0:
+            b0, c0 = -b0, -c0 + math.pi
+        b0 = min(max(b0, b_lo * 1.0001), b_hi * 0.9999)
+        t_ref = ts[-1]  # fit in time relative to the newest sample: well-conditioned phase
+        c_rel = c0 + b0 * t_ref
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", OptimizeWarning)
+                # Levenberg-Marquardt without bounds is several times faster than the bounded
+                # solver; the frequency bounds are checked on its answer instead.
+                popt, _ = curve_fit(
+                    _sine, ts - t_ref, vs, p0=(a0, b0, c_rel, d0), maxfev=self.maxfev
+                )
+        except (RuntimeError, ValueError, TypeError):
+            return None
+        a, b, c_rel, d = (float(x) for x in popt)
+        if not all(math.isfinite(x) for x in (a, b, c_rel, d)):
+            return None
+        if a < 0:
+            a, c_rel = -a, c_rel + math.pi
+        if b < 0:
+            b, c_rel = -b, -c_rel + math.pi
+        if not b_lo <= b <= b_hi:
+            return None
+        rms = float(np.sqrt(np.mean((_sine(ts - t_ref, a, b, c_rel, d) - vs) ** 2)))
+        c = math.remainder(c_rel - b * t_ref, 2 * math.pi)
+        return SineFit(a, b, c, d, float(ts[-1]), rms)
+
+
+def _noise_floor(vs: np.ndarray) -> float:
+    """A robust scale of sample-to-sample noise (units of the value)."""
+    if vs.size < 3:
+        return 0.0
+    return float(np.median(np.abs(np.diff(vs, 2)))) / math.sqrt(6) * 1.4826 + 1e-9
