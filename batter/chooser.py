@@ -92,7 +92,7 @@ class Chooser:
         clear = np.where(np.isfinite(clear), clear, -np.inf)
         pred = np.column_stack([sine(i, tc[:, i]) for i in range(3)]) + at_cross
         return [
-            Shot(s.name, float(clear[j].min()), tuple(clear[j]), tuple(pred[j]), t)  # type: ignore[arg-type]
+            Shot(s.name, float(clear[j].min()), tuple(clear[j]), tuple(pred[j]), t)
             for j, s in enumerate(self.strokes)
         ]
 

@@ -1,5 +1,7 @@
 """One exception root for every error a user can cause."""
 
+from collections.abc import Collection
+
 
 class BatterError(Exception):
     """Bad input or an impossible request. Its message is one line a user can act on.
@@ -8,7 +10,7 @@ class BatterError(Exception):
     """
 
 
-def choose(kind: str, name: str, choices: "dict[str, object] | list[str] | tuple[str, ...]") -> str:
+def choose(kind: str, name: str, choices: Collection[str]) -> str:
     """Return ``name`` if it is one of ``choices``, else raise a BatterError listing them."""
     if name not in choices:
         valid = ", ".join(sorted(choices))

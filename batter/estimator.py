@@ -73,7 +73,9 @@ def ball_position(blob: Blob, z: float = BALL_REST_Z) -> np.ndarray | None:
 class StateEstimator:
     """Turns each step's blobs into an Estimate. Survives missing blobs."""
 
-    def __init__(self, ready_frames: int = 10, ready_radius: float = 0.03, still_px: float = 2.0) -> None:
+    def __init__(
+        self, ready_frames: int = 10, ready_radius: float = 0.03, still_px: float = 2.0
+    ) -> None:
         self.ready_frames = ready_frames
         self.ready_radius = ready_radius
         """How far from the start a ready ball may be (m)."""

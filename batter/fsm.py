@@ -75,8 +75,11 @@ class Robot:
         self.estimator = StateEstimator()
         self.predictor = SinePredictor()
         self.chooser = Chooser(
-            self.strokes, self.level.chase_speed, self.level.chase_anchor,
-            self.config.threshold, self.config.sigma_k,
+            self.strokes,
+            self.level.chase_speed,
+            self.level.chase_anchor,
+            self.config.threshold,
+            self.config.sigma_k,
         )
         self._by_name = {s.name: s for s in self.strokes}
         self.rest = np.array(self.strokes[0].pose("postrecovery"))
@@ -170,12 +173,15 @@ class Robot:
             # Swinging now is a decision taken setup_time ago, as far as the table's times go.
             equivalent = obs.t - table.setup_time
             again = next(
-                s for s in self.chooser.evaluate(equivalent, self._sine, self._offsets(obs.t))
+                s
+                for s in self.chooser.evaluate(equivalent, self._sine, self._offsets(obs.t))
                 if s.stroke == table.name
             )
             if again.clearance <= self.config.threshold or self._settle > self.config.settle_limit:
                 self.shots[-1].swung = False
-                self.queue.push(Segment(self.queue.target, self.rest, self.config.precycle_frames, "precycle"))
+                self.queue.push(
+                    Segment(self.queue.target, self.rest, self.config.precycle_frames, "precycle")
+                )
                 self._pending = []
                 self._goto("precycle")
                 return
@@ -250,4 +256,3 @@ class Robot:
             if self.predictor.fit(f"goalie{i + 1}") is None:
                 return None
         return self.chooser.choose(t, self._sine, self._offsets(t))
-

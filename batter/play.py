@@ -1,7 +1,7 @@
 """``batter-play``: play one whole game of Event C headless, and print how each ball went.
 
-    batter-play --level hard [--seed N] [--rules final|report] [--trace FILE.csv]
-                [--omniscient] [--strokes DIR] [--viewer]
+batter-play --level hard [--seed N] [--rules final|report] [--trace FILE.csv]
+            [--omniscient] [--strokes DIR] [--viewer]
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 from batter.cli import ArgumentParser, non_negative_int, run
-from batter.errors import BatterError
 from batter.fsm import Robot
 from batter.strokes import DEFAULT_DIR, load_dir
 from batter.trace import TraceWriter, check_writable
@@ -23,12 +22,18 @@ PROG = "batter-play"
 def parser() -> ArgumentParser:
     ap = ArgumentParser(prog=PROG, description="Play one game of Event C: Robot Batter.")
     ap.add_argument("--level", required=True, help=f"one of {', '.join(LEVEL_NAMES)}")
-    ap.add_argument("--seed", type=non_negative_int, default=0, help="game seed (goalie phases, camera noise)")
+    ap.add_argument(
+        "--seed", type=non_negative_int, default=0, help="game seed (goalie phases, camera noise)"
+    )
     ap.add_argument("--rules", default="final", help=f"one of {', '.join(RULES)} (default final)")
     ap.add_argument("--trace", type=Path, help="write one CSV row per control step here")
-    ap.add_argument("--omniscient", action="store_true", help="also give the controller the true state")
+    ap.add_argument(
+        "--omniscient", action="store_true", help="also give the controller the true state"
+    )
     ap.add_argument("--strokes", type=Path, default=DEFAULT_DIR, help="directory of stroke tables")
-    ap.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer; 'u' toggles user mode")
+    ap.add_argument(
+        "--viewer", action="store_true", help="watch in MuJoCo's viewer; 'u' toggles user mode"
+    )
     ap.add_argument("--quiet", action="store_true", help="print only the final score line")
     return ap
 
@@ -56,17 +61,25 @@ def play(argv: list[str] | None = None) -> int:
                 print(results[printed].describe(), flush=True)
             printed += 1
         if tty and round(record.t * 50) % 50 == 0:
-            print(f"\r  t = {record.t:5.1f} / {level.time_limit:.0f} s", end="", file=sys.stderr, flush=True)
+            print(
+                f"\r  t = {record.t:5.1f} / {level.time_limit:.0f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
 
     if not a.quiet:
-        print(f"level {level.name}, rules {level.rules}, seed {a.seed}, strokes: "
-              + ", ".join(t.name for t in tables))
+        print(
+            f"level {level.name}, rules {level.rules}, seed {a.seed}, strokes: "
+            + ", ".join(t.name for t in tables)
+        )
     if a.viewer:
         from batter.viewer import watch
 
         result = watch(game, robot, report)
     elif a.trace is not None:
         with TraceWriter(a.trace) as writer:
+
             def both(r: StepRecord) -> None:
                 writer(r)
                 report(r)
@@ -87,12 +100,16 @@ def report_tail(result: GameResult, quiet: bool) -> None:
                 print(b.describe())
         p = result.penalties
         if p.total > 0:
-            print(f"penalties: joint limits {p.joint_limit:.2f}, speed {p.speed:.2f}, torque {p.torque:.2f}, "
-                  f"contact {p.contact:.2f}, compute {p.compute:.2f}")
+            print(
+                f"penalties: joint limits {p.joint_limit:.2f}, speed {p.speed:.2f}, torque {p.torque:.2f}, "
+                f"contact {p.contact:.2f}, compute {p.compute:.2f}"
+            )
         if result.forfeited:
             print("forfeited: the controller computed for more than 5 s in one simulated second")
-        print(f"goals: {result.goals}, simulated {result.sim_time:.1f} s in {result.wall_time:.2f} s wall "
-              f"({result.sim_time / max(result.wall_time, 1e-9):.0f}x real time)")
+        print(
+            f"goals: {result.goals}, simulated {result.sim_time:.1f} s in {result.wall_time:.2f} s wall "
+            f"({result.sim_time / max(result.wall_time, 1e-9):.0f}x real time)"
+        )
     print(f"score: {format_score(result.score)}/100")
 
 

@@ -191,7 +191,9 @@ class SinePredictor(Predictor):
     def _cached_guess(self, f: SineFit) -> tuple[float, float, float, float]:
         return (f.a, f.b, f.c, f.d)
 
-    def _fit(self, ts: np.ndarray, vs: np.ndarray, p0: tuple[float, float, float, float]) -> SineFit | None:
+    def _fit(
+        self, ts: np.ndarray, vs: np.ndarray, p0: tuple[float, float, float, float]
+    ) -> SineFit | None:
         b_lo = 2 * math.pi / self.period_bounds[1]
         b_hi = 2 * math.pi / self.period_bounds[0]
         a0, b0, c0, d0 = p0

@@ -160,7 +160,9 @@ def validate(data: Any, source: str) -> StrokeTable:
     crossings = []
     for c, x in zip(raw, LINES_X, strict=True):
         try:
-            crossing = Crossing(**{k: float(c[k]) for k in ("x", "t", "t_std", "y", "y_std", "reached")})
+            crossing = Crossing(
+                **{k: float(c[k]) for k in ("x", "t", "t_std", "y", "y_std", "reached")}
+            )
         except (KeyError, TypeError, ValueError) as e:
             raise bad(f"crossing at x = {x}: {e}") from None
         if abs(crossing.x - x) > 1e-9:

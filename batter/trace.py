@@ -12,8 +12,21 @@ from batter.errors import BatterError
 from batter.world.game import StepRecord
 
 COLUMNS = (
-    "t", "ball_x", "ball_y", "ball_z", "goalie1_y", "goalie2_y", "goalie3_y",
-    "q1", "q2", "q3", "q4", "q5", "q6", "state", "score",
+    "t",
+    "ball_x",
+    "ball_y",
+    "ball_z",
+    "goalie1_y",
+    "goalie2_y",
+    "goalie3_y",
+    "q1",
+    "q2",
+    "q3",
+    "q4",
+    "q5",
+    "q6",
+    "state",
+    "score",
 )
 
 
@@ -23,7 +36,9 @@ def check_writable(path: Path) -> None:
     if path.is_dir():
         raise BatterError(f"cannot write {path}: it is a directory")
     if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise BatterError(f"cannot write {path}: directory {parent} does not exist or is not writable")
+        raise BatterError(
+            f"cannot write {path}: directory {parent} does not exist or is not writable"
+        )
 
 
 class TraceWriter:
@@ -32,7 +47,9 @@ class TraceWriter:
     def __init__(self, path: Path) -> None:
         check_writable(path)
         self.path = path
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.resolve().parent)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=".tmp", dir=path.resolve().parent
+        )
         self._tmp = Path(tmp)
         self._file = os.fdopen(fd, "w", newline="")
         self._writer = csv.writer(self._file)
@@ -40,8 +57,14 @@ class TraceWriter:
 
     def __call__(self, r: StepRecord) -> None:
         self._writer.writerow(
-            [f"{r.t:.2f}", *(f"{v:.6f}" for v in r.ball), *(f"{v:.6f}" for v in r.goalie_centre_y),
-             *(f"{v:.6f}" for v in r.q), r.state, f"{r.score:.4f}"]
+            [
+                f"{r.t:.2f}",
+                *(f"{v:.6f}" for v in r.ball),
+                *(f"{v:.6f}" for v in r.goalie_centre_y),
+                *(f"{v:.6f}" for v in r.q),
+                r.state,
+                f"{r.score:.4f}",
+            ]
         )
 
     def __enter__(self) -> TraceWriter:

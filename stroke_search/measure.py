@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import platform
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from batter import __version__
+from batter.control import Setpoint
 from batter.motion import program_setpoints
 from batter.strokes import HOLD_FRAMES, LINES_X, Crossing, StrokeTable
 from batter.world import tx90l
@@ -26,10 +28,14 @@ class StrokeSpec:
     kind: str = "searched"
     target_y: float | None = None
 
-    def table(self, **measured: object) -> StrokeTable:
+    def table(self, **measured: Any) -> StrokeTable:
         return StrokeTable(
-            name=self.name, waypoints=self.waypoints, frames=self.frames, kind=self.kind,
-            target_y=self.target_y, **measured,  # type: ignore[arg-type]
+            name=self.name,
+            waypoints=self.waypoints,
+            frames=self.frames,
+            kind=self.kind,
+            target_y=self.target_y,
+            **measured,
         )
 
     @property
@@ -37,7 +43,7 @@ class StrokeSpec:
         return self.frames["pre_stroke"] + HOLD_FRAMES
 
 
-def programs(specs: list[StrokeSpec]) -> list[list]:  # type: ignore[type-arg]
+def programs(specs: list[StrokeSpec]) -> list[list[Setpoint]]:
     out = []
     for s in specs:
         t = s.table(crossings=(), success_rate=0.0, rollouts=0, noise="")
@@ -51,8 +57,16 @@ def crossings_of(r: RolloutResult) -> tuple[Crossing, ...]:
         t, y = r.cross_t[:, i], r.cross_y[:, i]
         ok = np.isfinite(t)
         if ok.any():
-            out.append(Crossing(x, float(t[ok].mean()), float(t[ok].std()), float(y[ok].mean()),
-                                float(y[ok].std()), float(ok.mean())))
+            out.append(
+                Crossing(
+                    x,
+                    float(t[ok].mean()),
+                    float(t[ok].std()),
+                    float(y[ok].mean()),
+                    float(y[ok].std()),
+                    float(ok.mean()),
+                )
+            )
         else:
             out.append(Crossing(x, float("nan"), float("nan"), float("nan"), float("nan"), 0.0))
     return tuple(out)
@@ -63,8 +77,12 @@ def versions() -> dict[str, str]:
     import pinocchio
 
     return {
-        "robot_batter": __version__, "mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__,
-        "optuna": optuna.__version__, "numpy": np.__version__, "python": platform.python_version(),
+        "robot_batter": __version__,
+        "mujoco": mujoco.__version__,
+        "pinocchio": pinocchio.__version__,
+        "optuna": optuna.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
     }
 
 

@@ -104,7 +104,11 @@ def draw(preset: NoisePreset, rng: np.random.Generator, base: ContactParams) -> 
     azimuth = math.pi * u[27]
     g = 9.81
     gravity = np.array(
-        [g * math.sin(tilt) * math.cos(azimuth), g * math.sin(tilt) * math.sin(azimuth), -g * math.cos(tilt)]
+        [
+            g * math.sin(tilt) * math.cos(azimuth),
+            g * math.sin(tilt) * math.sin(azimuth),
+            -g * math.cos(tilt),
+        ]
     )
     return Perturbation(ball, enc, gains, fric, contacts, gravity)
 

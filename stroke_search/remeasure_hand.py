@@ -23,7 +23,8 @@ HAND_DIR = DEFAULT_DIR / "hand"
 
 def hand_specs() -> list[StrokeSpec]:
     return [
-        StrokeSpec(f"hand_{n}", hand_waypoints(n), dict(FRAMES), kind="hand-tuned") for n in HAND_TUNED
+        StrokeSpec(f"hand_{n}", hand_waypoints(n), dict(FRAMES), kind="hand-tuned")
+        for n in HAND_TUNED
     ]
 
 
@@ -35,16 +36,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args(argv)
     try:
-        tables, _ = measure(RolloutEngine(), hand_specs(), a.noise, a.rollouts, a.seed,
-                            provenance={"source": "hand-tuned strokes of the report, re-measured"})
+        tables, _ = measure(
+            RolloutEngine(),
+            hand_specs(),
+            a.noise,
+            a.rollouts,
+            a.seed,
+            provenance={"source": "hand-tuned strokes of the report, re-measured"},
+        )
     except BatterError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     for t in tables:
         save(t, a.out / f"{t.name}.json")
         c = t.crossings
-        print(f"{t.name}: y at x=2.0/2.5/3.0/3.25 = " + " ".join(f"{x.y:+.3f}±{x.y_std:.3f}" for x in c)
-              + f"; t = {' '.join(f'{x.t:.3f}' for x in c)} s; success {t.success_rate:.2f}")
+        print(
+            f"{t.name}: y at x=2.0/2.5/3.0/3.25 = "
+            + " ".join(f"{x.y:+.3f}±{x.y_std:.3f}" for x in c)
+            + f"; t = {' '.join(f'{x.t:.3f}' for x in c)} s; success {t.success_rate:.2f}"
+        )
     return 0
 
 

@@ -164,7 +164,10 @@ class RolloutEngine:
         return [draw(preset, rng, self.contacts) for _ in range(n)]
 
     def run(
-        self, programs: list[list[Setpoint]], perturbations: list[Perturbation], swing_start: list[int]
+        self,
+        programs: list[list[Setpoint]],
+        perturbations: list[Perturbation],
+        swing_start: list[int],
     ) -> list[RolloutResult]:
         """Roll out every program under every perturbation.
 
@@ -214,7 +217,12 @@ class RolloutEngine:
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
 
     def _phase_one(
-        self, models: list[mujoco.MjModel], ctrl: np.ndarray, state0: np.ndarray, tr: _Tracker, n_r: int
+        self,
+        models: list[mujoco.MjModel],
+        ctrl: np.ndarray,
+        state0: np.ndarray,
+        tr: _Tracker,
+        n_r: int,
     ) -> None:
         m = self.model
         nq = m.nq
@@ -268,8 +276,11 @@ class RolloutEngine:
         chunk = 4 * self.chunk
         while active.size:
             out, _ = mujoco.rollout.rollout(
-                [models[k % n_r] for k in active], self._ball_datas, state,
-                np.zeros((len(active), chunk, nu)), nstep=chunk,
+                [models[k % n_r] for k in active],
+                self._ball_datas,
+                state,
+                np.zeros((len(active), chunk, nu)),
+                nstep=chunk,
             )
             self.steps += out.shape[0] * chunk
             tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
@@ -315,7 +326,9 @@ class _Tracker:
         self._hi = tx90l.JOINT_UPPER
         self._vmax = tx90l.MAX_SPEED * 1.1
 
-    def observe_arm(self, rows: np.ndarray, t0: int, q: np.ndarray, qd: np.ndarray, sens: np.ndarray) -> None:
+    def observe_arm(
+        self, rows: np.ndarray, t0: int, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
+    ) -> None:
         touch = sens[:, :, 0] > 0
         steps = t0 + np.arange(q.shape[1])
         for k, r in enumerate(rows):
@@ -332,7 +345,9 @@ class _Tracker:
     def observe_ball(self, rows: np.ndarray, t0: int, ball: np.ndarray, vel: np.ndarray) -> None:
         self.observe_ball_steps(rows, np.full(len(rows), t0), ball, vel)
 
-    def observe_ball_steps(self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray) -> None:
+    def observe_ball_steps(
+        self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray
+    ) -> None:
         n = ball.shape[1]
         for k, r in enumerate(rows):
             if self.done[r]:
@@ -390,7 +405,10 @@ class _Tracker:
             code = NO_CONTACT
         elif code == WIDE and not np.isnan(self.cross_y[r, 3]):
             y = self.cross_y[r, 3]
-            if -1.1 - BALL_RADIUS < y < -1.05 + BALL_RADIUS or 1.1 - BALL_RADIUS < y < 1.15 + BALL_RADIUS:
+            if (
+                -1.1 - BALL_RADIUS < y < -1.05 + BALL_RADIUS
+                or 1.1 - BALL_RADIUS < y < 1.15 + BALL_RADIUS
+            ):
                 code = POST
         self.outcome[r] = code
         self.done[r] = True

@@ -1,7 +1,9 @@
 """One game of Event C: the world, goalies, sensor and referee around a controller.
 
 Timing: the controller is called every ``CONTROL_DT`` = 0.02 s; the world then advances that
-long in ``n_substeps`` physics steps. Goalies move and the referee looks at every physics step.
+long in ``n_substeps`` physics steps. Goalies move at every physics step, and contacts (robot,
+goalies, goal, floor) are read at every physics step from the scene's contact sensors; joint
+limits, speeds and torques are sampled at the control rate, as the game's referee did.
 """
 
 from __future__ import annotations
@@ -111,13 +113,13 @@ class Game:
         self._ball_vadr = self.index.ball_qvel
         self._mocap = list(self.index.goalie_mocap)
         if self._mocap != [0, 1, 2]:
-            raise RuntimeError("scene.xml must declare goalie1..3 as its only mocap bodies, in order")
+            raise RuntimeError(
+                "scene.xml must declare goalie1..3 as its only mocap bodies, in order"
+            )
         self._compute: list[float] = []
         self._origins = np.zeros((4, 3))
         self._origins[1:, 0] = self.goalies.x
         self._origins[1:, 2] = GOALIE_Z
-        self._q_hist = np.zeros((self.n_substeps, tx90l.N_JOINTS))
-        self._qd_hist = np.zeros((self.n_substeps, tx90l.N_JOINTS))
         self._reset_robot(tx90l.HOME)
         self._spawn_ball()
         self._place_goalies(0.0)
@@ -181,39 +183,49 @@ class Game:
         n = tx90l.N_JOINTS
         ns = self.n_substeps
         goalie_y = self.goalies.corner_y_at(self.t + h * np.arange(1, ns + 1))
-        q_hist, qd_hist = self._q_hist, self._qd_hist
         env_steps = 0
-        a = self._ball_adr
+        t_touch: float | None = None
+        goalie_touch = 0
+        goal_touch = False
         mocap_y = d.mocap_pos[:, 1]  # a view; goalie i is mocap body i - 1 (checked at load)
         for k in range(ns):
             mocap_y[:] = goalie_y[k]
             mujoco.mj_step(m, d)
-            q_hist[k] = d.qpos[:n]
-            qd_hist[k] = d.qvel[:n]
-            if not ref.ball_in_play:
-                continue
-            robot_touch = goal_touch = False
-            goalie_touch = 0
             sd = d.sensordata
-            if sd.any():  # rare: only while something touches the ball or the robot errs
-                robot_touch = sd[_S_BALL_ROBOT] > 0
+            if sd.any():  # rare: only while something touches the ball, or the robot errs
+                if sd[_S_BALL_ROBOT] > 0:
+                    t_touch = self.t + (k + 1) * h
                 hits = np.flatnonzero(sd[_S_BALL_GOALIE])
-                goalie_touch = int(hits[0]) + 1 if hits.size else 0
-                goal_touch = bool(sd[_S_BALL_GOAL].any())
+                if hits.size and not goalie_touch:
+                    goalie_touch = int(hits[0]) + 1
+                goal_touch = goal_touch or bool(sd[_S_BALL_GOAL].any())
                 env_steps += bool(sd[_S_ROBOT_ENV].any())
-            x, y, z = d.qpos[a : a + 3]
-            if ref.physics_step(self.t + (k + 1) * h, x, y, z, robot_touch, goalie_touch, goal_touch):
+        self.t = round(self.t + ns * h, 9)
+        # The ball's place is judged once per control step: the scoring box is 0.5 m deep and
+        # the 3 s rule counts from the touch's own physics step, so nothing is missed.
+        if ref.ball_in_play:
+            x, y, z = d.qpos[self._ball_adr : self._ball_adr + 3]
+            if ref.ball_step(self.t, x, y, z, t_touch, goalie_touch, goal_touch):
                 self._spawn_ball(BALL_START if ref.ball_in_play else _PARKED)
-        limit_steps, speed_steps = ref.joint_violations(q_hist, qd_hist)
-        self.t = round(self.t + self.n_substeps * h, 9)
         if not ref.ball_in_play:
             self._spawn_ball(_PARKED)
         self.goalies.update_chase(self.t, CONTROL_DT, self.ball_pos, self.ball_vel)
-        torque = d.qfrc_actuator[:n]
-        ref.control_step(CONTROL_DT, torque, env_steps * h, limit_steps * h, speed_steps * h)
+        q, qd = d.qpos[:n], d.qvel[:n]
+        over_limit, over_speed = ref.joint_violations(q[None], qd[None])
+        ref.control_step(
+            CONTROL_DT,
+            d.qfrc_actuator[:n],
+            env_steps * h,
+            over_limit * CONTROL_DT,
+            over_speed * CONTROL_DT,
+        )
         return StepRecord(
-            self.t, self.ball_pos, self.goalies.centre_y(self.t), d.qpos[:n].copy(),
-            self.controller.state, ref.score,
+            self.t,
+            self.ball_pos,
+            self.goalies.centre_y(self.t),
+            d.qpos[:n].copy(),
+            self.controller.state,
+            ref.score,
         )
 
     def run(self, on_step: Callable[[StepRecord], None] | None = None) -> GameResult:
@@ -229,8 +241,14 @@ class Game:
         self.referee.finish(self.t)
         ref = self.referee
         return GameResult(
-            level=self.level, seed=self.seed, score=ref.score, goals=ref.goals,
-            balls=tuple(ref.results), penalties=ref.penalties, forfeited=ref.forfeited,
-            sim_time=self.t, wall_time=time.perf_counter() - start,
+            level=self.level,
+            seed=self.seed,
+            score=ref.score,
+            goals=ref.goals,
+            balls=tuple(ref.results),
+            penalties=ref.penalties,
+            forfeited=ref.forfeited,
+            sim_time=self.t,
+            wall_time=time.perf_counter() - start,
             compute_times=np.array(self._compute),
         )

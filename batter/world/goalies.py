@@ -29,9 +29,7 @@ class GoalieMotion:
         self.x = np.array(GOALIE_X)
         start = np.array(GOALIE_START_Y)
         self.start_y = 0.7 * start - 0.2 if level.middle_shift else start
-        self.phase = (
-            rng.uniform(0.0, 2.0 * math.pi, size=3) if level.random_phase else np.zeros(3)
-        )
+        self.phase = rng.uniform(0.0, 2.0 * math.pi, size=3) if level.random_phase else np.zeros(3)
         self.periods = np.array(level.periods)
         self.offset = np.zeros(3)
         """Chase offset of each goalie (m)."""

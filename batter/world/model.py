@@ -51,18 +51,22 @@ def load_model(
     """
     n = CONTROL_DT / physics_dt
     if physics_dt <= 0 or abs(n - round(n)) > 1e-9:
-        raise BatterError(f"physics_dt {physics_dt} s must divide the {CONTROL_DT} s control period")
-    model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+        raise BatterError(
+            f"physics_dt {physics_dt} s must divide the {CONTROL_DT} s control period"
+        )
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    # Gravity compensation runs through the actuators, so it counts against the torque limits.
+    # It is set here, not in arm.xml, because Pinocchio's MJCF reader knows no gravcomp; and it
+    # must be set before compiling, or MuJoCo skips the gravcomp pass altogether.
+    for j in range(tx90l.N_JOINTS):
+        spec.body(f"link{j + 1}").gravcomp = 1.0
+        joint = spec.joint(f"j{j + 1}")
+        joint.actgravcomp = True
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.actfrcrange = [-tx90l.MAX_TORQUE[j], tx90l.MAX_TORQUE[j]]
+    model = spec.compile()
     model.opt.timestep = physics_dt
     apply_contacts(model, contacts or ContactParams())
-    # Gravity compensation runs through the actuators, so it counts against the torque limits.
-    # Pinocchio's MJCF reader knows no gravcomp, which is why it is set here, not in arm.xml.
-    for j in range(tx90l.N_JOINTS):
-        body = model.jnt_bodyid[j]
-        model.body_gravcomp[body] = 1.0
-        model.jnt_actgravcomp[j] = 1
-        model.jnt_actfrclimited[j] = 1
-        model.jnt_actfrcrange[j] = (-tx90l.MAX_TORQUE[j], tx90l.MAX_TORQUE[j])
     return model
 
 

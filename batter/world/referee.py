@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -30,7 +30,7 @@ COMPUTE_FORFEIT = (5.0, 5.0)
 """(seconds of compute in one simulated second, points lost) after which the game is forfeited."""
 
 
-class Outcome(str, Enum):
+class Outcome(StrEnum):
     SCORED = "scored"
     BLOCKED = "blocked"
     WIDE = "wide"
@@ -116,28 +116,35 @@ class Referee:
         return self._ball is not None
 
     @property
+    def ball_touched(self) -> bool:
+        """The robot has touched the ball in play."""
+        return self._ball is not None and self._ball.touched
+
+    @property
     def ball_index(self) -> int:
         return self._ball.index if self._ball else MAX_BALLS
 
-    def physics_step(
+    def ball_step(
         self,
         t: float,
         x: float,
         y: float,
         z: float,
-        robot_touch: bool,
+        t_touch: float | None,
         goalie_touch: int,
         goal_touch: bool,
     ) -> bool:
-        """Account for one physics step ending at ``t`` with the ball at (x, y, z) (m).
+        """Account for the ball at (x, y, z) (m) at time ``t`` (s).
 
-        Returns True when this ball has ended and the game must respawn (or park) it.
+        ``t_touch`` is the last time the robot touched it since the previous call, if it did;
+        ``goalie_touch`` the first goalie (1..3) that touched it, or 0. Returns True when this
+        ball has ended and the game must respawn (or park) it.
         """
         ball = self._ball
         if ball is None:
             return False
-        if robot_touch:
-            ball.touched, ball.t_touch = True, t
+        if t_touch is not None:
+            ball.touched, ball.t_touch = True, t_touch
         if goalie_touch and not ball.goalie:
             ball.goalie = goalie_touch
         in_box = _in_box(x, y, z)

@@ -1,0 +1,33 @@
+"""Builders shared by tests."""
+
+import numpy as np
+
+from batter.strokes import LINES_X, Crossing, StrokeTable
+from batter.world import tx90l
+
+
+def table(name, ys, t0=1.0, speed=4.0, y_std=0.01, t_std=0.01, pre=tx90l.HOME, post=None):
+    """A stroke table whose ball crosses x = 2.0, 2.5, 3.0, 3.25 at ys (a line), at ``speed``."""
+    post = tx90l.HOME + np.array([1.0, 0, 0, 0, 0, 0]) if post is None else post
+    crossings = tuple(
+        Crossing(x, t0 + (x - 2.0) / speed, t_std, float(y), y_std, 1.0)
+        for x, y in zip(LINES_X, ys, strict=True)
+    )
+    return StrokeTable(
+        name=name,
+        waypoints={
+            "prestroke": list(pre),
+            "poststroke": list(post),
+            "prerecovery": list(tx90l.PRE_RECOVERY),
+            "postrecovery": list(tx90l.HOME),
+        },
+        frames={"pre_stroke": 3, "stroke": 22, "pre_recover": 10, "recover": 25},
+        crossings=crossings,
+        success_rate=1.0,
+        rollouts=8,
+        noise="none",
+    )
+
+
+def flat(y):
+    return table(f"y{y:+.1f}", [y] * 4)

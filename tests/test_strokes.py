@@ -1,0 +1,67 @@
+"""Stroke tables: every shipped table loads and validates; bad ones are rejected."""
+
+import json
+
+import numpy as np
+import pytest
+from helpers import flat
+
+from batter.errors import BatterError
+from batter.strokes import DEFAULT_DIR, load, load_dir, save
+from batter.world import tx90l
+from stroke_search.remeasure_hand import HAND_DIR
+
+
+@pytest.mark.parametrize("directory", [DEFAULT_DIR, HAND_DIR])
+def test_shipped_tables_load(directory):
+    tables = load_dir(directory)
+    assert len(tables) >= 3
+    for t in tables:
+        for w in ("prestroke", "poststroke", "prerecovery", "postrecovery"):
+            q = t.pose(w)
+            assert np.all(q >= tx90l.JOINT_LOWER) and np.all(q <= tx90l.JOINT_UPPER)
+        assert all(np.isfinite([c.t, c.y]).all() for c in t.crossings)
+        assert 0 <= t.success_rate <= 1 and t.rollouts > 0
+
+
+def test_hand_baseline_is_the_report():
+    names = {t.name for t in load_dir(HAND_DIR)}
+    assert names == {"hand_left", "hand_center", "hand_right"}
+    center = load(HAND_DIR / "hand_center.json")
+    assert center.pose("prestroke") == pytest.approx([1.0, -0.98, 1.32, np.pi / 2, 0, 0])
+    assert center.frames["stroke"] == 22 and center.kind == "hand-tuned"
+
+
+def test_round_trip(tmp_path):
+    t = flat(0.2)
+    save(t, tmp_path / "a.json")
+    assert load(tmp_path / "a.json") == t
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda d: d.pop("crossings"), "missing field"),
+        (lambda d: d.update(schema_version=99), "schema_version"),
+        (lambda d: d["waypoints"]["prestroke"].__setitem__(1, 3.0), "outside"),
+        (lambda d: d["waypoints"].__setitem__("poststroke", [0, 0]), "6 numbers"),
+        (lambda d: d["frames"].__setitem__("stroke", 0), "positive integer"),
+        (lambda d: d.update(success_rate=2.0), "success_rate"),
+    ],
+)
+def test_malformed_tables(tmp_path, change, message):
+    d = flat(0.0).to_json()
+    change(d)
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(BatterError, match=message):
+        load(p)
+
+
+def test_not_json(tmp_path):
+    p = tmp_path / "x.json"
+    p.write_text("{not json")
+    with pytest.raises(BatterError, match="malformed"):
+        load(p)
+    with pytest.raises(BatterError, match="no stroke tables"):
+        load_dir(tmp_path / "empty" if (tmp_path / "empty").mkdir() is None else tmp_path)
