@@ -26,13 +26,14 @@ import numpy as np
 
 from batter.control import Setpoint
 from batter.world import tx90l
-from batter.world.contacts import ContactParams
+from batter.world.contacts import ContactParams, apply_contacts
 from batter.world.model import (
     BALL_RADIUS,
     BALL_START,
     CONTROL_DT,
     GOAL_LINE_X,
     PHYSICS_DT,
+    SCENE_XML,
     SCORING_BOX,
     SceneIndex,
     load_model,
@@ -43,13 +44,15 @@ from stroke_search.noise import NoisePreset, Perturbation, apply, draw
 LINES_X = np.array([2.0, 2.5, 3.0, 3.25])
 """Goalie lines and the goal line (m)."""
 SHOULDER = tx90l.BASE_POSITION + tx90l.LINK_TRANSLATIONS[0] + np.array([0, 0, 0.23])
-"""Approximate centre of the arm's reach: joint 2's height above the base (m)."""
-REACH = float(np.sum(np.linalg.norm(tx90l.LINK_TRANSLATIONS[1:], axis=1)) + 0.2439 + 0.2)
-"""Radius from SHOULDER beyond which no arm pose reaches (m), with the bat and a margin."""
+"""On joint 1's axis at joint 2's height (m): the centre of the arm's reach."""
+REACH = 1.6
+"""No point of the arm or paddle is farther than this from SHOULDER (m). The paddle's far
+corners reach 1.50 m at most (tests sample the joint space); the rest covers the links' radii."""
 STOP_SPEED = 0.05
 """A ball slower than this after contact has stopped (m/s)."""
-HORIZON = 6.0
-"""Longest rollout from the decision (s)."""
+HORIZON = 4.0
+"""Longest rollout from the decision (s): a ball that has not reached the goal line by then is
+too slow to beat chasing goalies, and counts as short."""
 PATH_EVERY = 5
 """Keep one ball position in this many physics steps for plots."""
 
@@ -97,8 +100,6 @@ def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIn
 
 
 def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
-    from batter.world.model import SCENE_XML
-
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     for a in list(spec.actuators):
         spec.delete(a)
@@ -113,8 +114,6 @@ def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjMod
         spec.delete(spec.body(f"goalie{i}"))
     model = spec.compile()
     model.opt.timestep = physics_dt
-    from batter.world.contacts import apply_contacts
-
     apply_contacts(model, contacts)
     return model
 
@@ -127,7 +126,7 @@ class RolloutEngine:
         contacts: ContactParams | None = None,
         physics_dt: float = PHYSICS_DT,
         threads: int | None = None,
-        chunk_steps: int = 100,
+        chunk_steps: int = 50,
     ) -> None:
         self.contacts = contacts or ContactParams()
         self.model = load_model(self.contacts, physics_dt)
@@ -142,7 +141,10 @@ class RolloutEngine:
         self._ball_datas = [mujoco.MjData(self.ball_model) for _ in range(self.threads)]
         self.snapshot, self.warmstart = self._settle()
         self.steps = 0
-        """Physics steps simulated so far, both phases (for throughput figures)."""
+        """Physics steps simulated so far, all phases (for throughput figures)."""
+        self.ball_steps = 0
+        """Of those, steps of the ball-only model."""
+        self._model_cache: tuple | None = None  # type: ignore[type-arg]
 
     def _settle(self) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model, mujoco.MjData(self.model)
@@ -171,9 +173,11 @@ class RolloutEngine:
     ) -> list[RolloutResult]:
         """Roll out every program under every perturbation.
 
-        ``swing_start[i]`` is the control step at which program i's swing begins; a touch
-        before it is an early contact. Rollout j of every program uses perturbation j, so
-        candidates are compared under the same draws.
+        ``swing_start[i]`` is the control step at which program i's swing begins. The setup
+        before it (the move to the prestroke pose and the hold there) runs once per program,
+        in the nominal world, and a touch during it is an early contact. Each noisy rollout
+        starts from that program's snapshot at its swing. Rollout j of every program uses
+        perturbation j, so candidates are compared under the same draws.
         """
         n_r = len(perturbations)
         n_p = len(programs)
@@ -181,40 +185,77 @@ class RolloutEngine:
         sub = self.n_substeps
         horizon = round(HORIZON / self.model.opt.timestep)
         nu = self.model.nu
-        ctrl = np.zeros((b, horizon, nu))
-        for i, prog in enumerate(programs):
+        full = []
+        for prog in programs:
             c = setpoints_to_ctrl(prog, sub, self.index)[:horizon]
             block = np.empty((horizon, nu))
             block[: len(c)] = c
             block[len(c) :] = c[-1]
+            full.append(block)
+        start = np.array(swing_start) * sub
+        setup, early = self._phase_zero(np.array(full), start)
+
+        models, ball_models = self._models_for(perturbations)
+
+        length = horizon - int(start.min())
+        ctrl = np.zeros((b, length, nu))
+        state0 = np.repeat(setup, n_r, axis=0)
+        qa = 1 + self.index.ball_qpos
+        for i in range(n_p):
+            rest = full[i][start[i] :]
+            padded = np.empty((length, nu))
+            padded[: len(rest)] = rest
+            padded[len(rest) :] = rest[-1]
             for j, p in enumerate(perturbations):
+                row = i * n_r + j
                 # The servo sees q + offset, so it drives the true joint to setpoint - offset.
-                ctrl[i * n_r + j] = block - p.encoder_offset
-        models = []
-        ball_models = []
+                ctrl[row] = padded - p.encoder_offset
+                state0[row, qa : qa + 2] += p.ball_offset
+                state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
+        tracker = _Tracker(b, self.model.opt.timestep, np.repeat(start, n_r))
+        tracker.early[:] = np.repeat(early, n_r)
+        self._phase_one(models, ctrl, state0, tracker, n_r, np.repeat(start, n_r), horizon)
+        self._phase_two(ball_models, tracker, n_r)
+        return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
+
+    def _models_for(
+        self, perturbations: list[Perturbation]
+    ) -> tuple[list[mujoco.MjModel], list[mujoco.MjModel]]:
+        """Perturbed copies of both models, one pair per perturbation, cached: a search rolls
+        every batch out under the same draws."""
+        key = tuple(id(p) for p in perturbations)
+        if self._model_cache is not None and self._model_cache[0] == key:
+            return self._model_cache[1], self._model_cache[2]
+        models, ball_models = [], []
         for p in perturbations:
             mm = _copy(self.model)
             apply(mm, p, self.model)
             models.append(mm)
             bm = _copy(self.ball_model)
             bm.opt.gravity[:] = p.gravity
-            from batter.world.contacts import apply_contacts
-
             apply_contacts(bm, p.contacts)
             ball_models.append(bm)
+        self._model_cache = (key, models, ball_models, list(perturbations))
+        return models, ball_models
 
-        state0 = np.tile(self.snapshot, (b, 1))
-        qa = 1 + self.index.ball_qpos
-        for i in range(n_p):
-            for j, p in enumerate(perturbations):
-                row = i * n_r + j
-                state0[row, qa : qa + 2] += p.ball_offset
-                state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
-        swing = np.repeat(np.array(swing_start) * sub, n_r)
-        tracker = _Tracker(b, self.model.opt.timestep, swing)
-        self._phase_one(models, ctrl, state0, tracker, n_r)
-        self._phase_two(ball_models, tracker, n_r)
-        return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
+    def _phase_zero(self, ctrl: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each program's setup in the nominal world: (state at its swing, touched early)."""
+        n = int(start.max())
+        if n == 0:
+            return np.tile(self.snapshot, (len(ctrl), 1)), np.zeros(len(ctrl), dtype=bool)
+        out, sens = mujoco.rollout.rollout(
+            self.model,
+            self._datas,
+            np.tile(self.snapshot, (len(ctrl), 1)),
+            ctrl[:, :n],
+            initial_warmstart=np.tile(self.warmstart, (len(ctrl), 1)),
+        )
+        self.steps += out.shape[0] * n
+        rows = np.arange(len(ctrl))
+        state = out[rows, start - 1]
+        touched = sens[:, :, 0] > 0
+        early = np.array([touched[i, : start[i]].any() for i in rows])
+        return state, early
 
     def _phase_one(
         self,
@@ -223,18 +264,19 @@ class RolloutEngine:
         state0: np.ndarray,
         tr: _Tracker,
         n_r: int,
+        start: np.ndarray,
+        horizon: int,
     ) -> None:
         m = self.model
         nq = m.nq
         qa = 1 + self.index.ball_qpos
         va = 1 + nq + self.index.ball_qvel
-        horizon = ctrl.shape[1]
         state = state0
         active = np.arange(state.shape[0])
-        t0 = 0
-        warm = np.tile(self.warmstart, (len(active), 1))
-        while active.size and t0 < horizon:
-            n = min(self.chunk, horizon - t0)
+        t0 = 0  # steps since each row's own swing start
+        warm = np.zeros((len(active), m.nv))
+        while active.size and t0 < ctrl.shape[1]:
+            n = min(self.chunk, ctrl.shape[1] - t0)
             out, sens = mujoco.rollout.rollout(
                 [models[k % n_r] for k in active],
                 self._datas,
@@ -247,12 +289,16 @@ class RolloutEngine:
             vel = out[:, :, va : va + 3]
             q = out[:, :, 1 : 1 + tx90l.N_JOINTS]
             qd = out[:, :, 1 + nq : 1 + nq + tx90l.N_JOINTS]
-            tr.observe_arm(active, t0, q, qd, sens)
-            tr.observe_ball(active, t0, ball, vel)
-            reach = np.linalg.norm(ball - SHOULDER, axis=-1) > REACH + BALL_RADIUS
-            swung = (t0 + n) > tr.swing[active] + 25 * self.n_substeps
-            leave = (reach[:, -1] & swung) | tr.done[active]
-            tr.handoff(active[leave & ~tr.done[active]], out[leave & ~tr.done[active], -1], qa, va)
+            steps0 = start[active] + t0
+            tr.observe_arm(active, steps0, q, qd, sens)
+            tr.observe_ball_steps(active, steps0, ball, vel)
+            # Out of the arm's reach the ball can only be moved by the ball-only world.
+            reach = np.linalg.norm(ball[:, -1] - SHOULDER, axis=-1) > REACH + BALL_RADIUS
+            late = steps0 + n >= horizon
+            leave = reach | tr.done[active] | late
+            hand = leave & ~tr.done[active] & ~late
+            tr.handoff(active[hand], out[hand, -1], qa, va)
+            tr.finish_timeouts(active[late & ~tr.done[active]])
             keep = ~leave
             active = active[keep]
             state = out[keep, -1]
@@ -273,7 +319,7 @@ class RolloutEngine:
         horizon = round(HORIZON / bm.opt.timestep)
         t_step = tr.hand_step[active].copy()
         nu = max(bm.nu, 0)
-        chunk = 4 * self.chunk
+        chunk = 3 * self.chunk
         while active.size:
             out, _ = mujoco.rollout.rollout(
                 [models[k % n_r] for k in active],
@@ -283,6 +329,7 @@ class RolloutEngine:
                 nstep=chunk,
             )
             self.steps += out.shape[0] * chunk
+            self.ball_steps += out.shape[0] * chunk
             tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
             t_step = t_step + chunk
             over = t_step >= horizon
@@ -327,66 +374,60 @@ class _Tracker:
         self._vmax = tx90l.MAX_SPEED * 1.1
 
     def observe_arm(
-        self, rows: np.ndarray, t0: int, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
+        self, rows: np.ndarray, t0: np.ndarray, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
     ) -> None:
+        """Arm samples of a chunk; row k's first sample is physics step t0[k] + 1."""
         touch = sens[:, :, 0] > 0
-        steps = t0 + np.arange(q.shape[1])
         for k, r in enumerate(rows):
             hits = np.flatnonzero(touch[k])
             if hits.size and np.isnan(self.contact_t[r]):
-                self.contact_t[r] = (steps[hits[0]] + 1) * self.dt
-                if steps[hits[0]] < self.swing[r]:
-                    self.early[r] = True
+                self.contact_t[r] = (t0[k] + hits[0] + 1) * self.dt
         self.floor[rows] += (sens[:, :, 7:11] > 0).any(axis=-1).sum(axis=1) * self.dt
         outside = ((q < self._lo) | (q > self._hi)).any(axis=-1)
         self.limit[rows] += outside.sum(axis=1) * self.dt
         self.fast[rows] += (np.abs(qd) > self._vmax).any(axis=-1).sum(axis=1) * self.dt
 
-    def observe_ball(self, rows: np.ndarray, t0: int, ball: np.ndarray, vel: np.ndarray) -> None:
-        self.observe_ball_steps(rows, np.full(len(rows), t0), ball, vel)
-
     def observe_ball_steps(
         self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray
     ) -> None:
+        """Ball samples of a chunk; row k's first sample is physics step t0[k] + 1."""
+        live = ~self.done[rows]
+        rows, t0, ball, vel = rows[live], t0[live], ball[live], vel[live]
+        if not rows.size:
+            return
         n = ball.shape[1]
         for k, r in enumerate(rows):
-            if self.done[r]:
-                continue
-            p, v = ball[k], vel[k]
             first = (-int(t0[k])) % PATH_EVERY
-            self.paths[r].append(p[first::PATH_EVERY].copy())
-            times = (t0[k] + 1 + np.arange(n)) * self.dt
-            x, y, z = p[:, 0], p[:, 1], p[:, 2]
-            prev_x = np.r_[self._last_x[r], x[:-1]]
-            prev_y = np.r_[self._last_y[r], y[:-1]]
-            prev_t = np.r_[self._last_t[r], times[:-1]]
-            for li, lx in enumerate(LINES_X):
-                if not np.isnan(self.cross_t[r, li]):
-                    continue
-                hit = np.flatnonzero((prev_x < lx) & (x >= lx))
-                if hit.size:
-                    h = hit[0]
-                    a = (lx - prev_x[h]) / (x[h] - prev_x[h])
-                    self.cross_t[r, li] = prev_t[h] + a * (times[h] - prev_t[h])
-                    self.cross_y[r, li] = prev_y[h] + a * (y[h] - prev_y[h])
-                    if li == 0:
-                        self.speed[r] = float(np.hypot(v[h, 0], v[h, 1]))
-            self._last_x[r], self._last_y[r], self._last_t[r] = x[-1], y[-1], times[-1]
-            (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
-            inside = (x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1)
-            end = None
-            if inside.any():
-                end = SCORED
-            elif (z < 0).any():
-                end = FELL_OFF
-            elif (x >= GOAL_LINE_X + 0.05).any():
-                end = WIDE
-            elif not np.isnan(self.contact_t[r]) and times[-1] > self.swing[r] * self.dt + 1.0:
-                speed = np.hypot(v[-1, 0], v[-1, 1])
-                if speed < STOP_SPEED:
-                    end = SHORT
-            if end is not None:
-                self._end(r, end)
+            self.paths[r].append(ball[k, first::PATH_EVERY].copy())
+        times = (t0[:, None] + 1 + np.arange(n)[None, :]) * self.dt
+        x, y, z = ball[:, :, 0], ball[:, :, 1], ball[:, :, 2]
+        prev_x = np.concatenate([self._last_x[rows, None], x[:, :-1]], axis=1)
+        prev_y = np.concatenate([self._last_y[rows, None], y[:, :-1]], axis=1)
+        prev_t = np.concatenate([self._last_t[rows, None], times[:, :-1]], axis=1)
+        idx = np.arange(len(rows))
+        for li, lx in enumerate(LINES_X):
+            hit = (prev_x < lx) & (x >= lx)
+            first = np.argmax(hit, axis=1)
+            new = hit[idx, first] & np.isnan(self.cross_t[rows, li])
+            if not new.any():
+                continue
+            k, h = idx[new], first[new]
+            a = (lx - prev_x[k, h]) / (x[k, h] - prev_x[k, h])
+            self.cross_t[rows[k], li] = prev_t[k, h] + a * (times[k, h] - prev_t[k, h])
+            self.cross_y[rows[k], li] = prev_y[k, h] + a * (y[k, h] - prev_y[k, h])
+            if li == 0:
+                self.speed[rows[k]] = np.hypot(vel[k, h, 0], vel[k, h, 1])
+        self._last_x[rows], self._last_y[rows], self._last_t[rows] = x[:, -1], y[:, -1], times[:, -1]
+        (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
+        inside = ((x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1)).any(axis=1)
+        fell = (z < 0).any(axis=1)
+        past = (x >= GOAL_LINE_X + 0.05).any(axis=1)
+        touched = np.isfinite(self.contact_t[rows])
+        settled = times[:, -1] > self.swing[rows] * self.dt + 1.0
+        stopped = touched & settled & (np.hypot(vel[:, -1, 0], vel[:, -1, 1]) < STOP_SPEED)
+        for k in np.flatnonzero(inside | fell | past | stopped):
+            code = SCORED if inside[k] else FELL_OFF if fell[k] else WIDE if past[k] else SHORT
+            self._end(int(rows[k]), code)
 
     def handoff(self, rows: np.ndarray, last: np.ndarray, qa: int, va: int) -> None:
         self.handed[rows] = True

@@ -1,0 +1,95 @@
+"""``batter-search``: search stroke space for a target, and write the winners' stroke tables.
+
+    batter-search --target left --trials 500 [--rollouts N] [--noise PRESET] [--sampler S]
+                  [--seed N] [--storage URL] [--resume] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import optuna
+
+from batter.cli import ArgumentParser, non_negative_int, positive_int, run
+from batter.errors import BatterError
+from stroke_search.figures import draw_fan, fan_data
+from stroke_search.noise import PRESETS
+from stroke_search.search import SearchConfig, parse_target, run_search, write_json, write_outputs
+from stroke_search.study import SAMPLERS
+
+PROG = "batter-search"
+
+
+def parser() -> ArgumentParser:
+    ap = ArgumentParser(prog=PROG, description="Search stroke space with Optuna and noisy MuJoCo rollouts.")
+    ap.add_argument("--target", required=True, help="left, center, right, or a goal-line y in metres")
+    ap.add_argument("--trials", type=positive_int, default=500)
+    ap.add_argument("--rollouts", type=positive_int, default=32, help="noisy rollouts per trial")
+    ap.add_argument("--noise", default="default", help=f"one of {', '.join(PRESETS)}")
+    ap.add_argument("--sampler", default="tpe", help=f"one of {', '.join(SAMPLERS)}")
+    ap.add_argument("--seed", type=non_negative_int, default=0)
+    ap.add_argument("--storage", help="RDB URL (sqlite:///f.db, postgresql://...); default a journal file in --out")
+    ap.add_argument("--resume", action="store_true", help="continue the study in the storage")
+    ap.add_argument("--out", type=Path, help="run folder (default runs/<target>-<seed>)")
+    ap.add_argument("--batch", type=positive_int, default=8, help="trials per batched rollout call")
+    ap.add_argument("--quiet", action="store_true")
+    return ap
+
+
+def search(argv: list[str] | None) -> int:
+    a = parser().parse_args(argv)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    name, y = parse_target(a.target)
+    if a.noise not in PRESETS:
+        raise BatterError(f"unknown noise preset {a.noise!r}; choose one of: {', '.join(PRESETS)}")
+    if a.sampler not in SAMPLERS:
+        raise BatterError(f"unknown sampler {a.sampler!r}; choose one of: {', '.join(SAMPLERS)}")
+    out = a.out or Path("runs") / f"{name}-{a.seed}"
+    if out.exists() and not out.is_dir():
+        raise BatterError(f"--out {out} exists and is not a directory")
+    cfg = SearchConfig(name, y, a.trials, a.rollouts, a.noise, a.sampler, a.seed, a.storage, a.resume, out, a.batch)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "config.json", cfg.to_json())
+    start = time.perf_counter()
+    tty = sys.stderr.isatty()
+
+    def progress(done: int, total: int, best: float) -> None:
+        if a.quiet:
+            return
+        width = 30
+        filled = int(width * done / max(total, 1))
+        bar = "#" * filled + "-" * (width - filled)
+        line = f"[{bar}] {done}/{total} trials  best cost {best:.4f}  {time.perf_counter() - start:.0f} s"
+        print(("\r" if tty else "") + line, end="" if tty else "\n", file=sys.stderr, flush=True)
+
+    result = run_search(cfg, progress)
+    if tty and not a.quiet:
+        print(file=sys.stderr)
+    written = write_outputs(cfg, result)
+    if result.winner is not None and result.top_results:
+        draw_fan(fan_data([result.winner.name], result.top_results[:1]), out / "winner_paths.png",
+                 f"{result.winner.name}: {result.winner.rollouts} noisy rollouts ({cfg.noise})")
+        written.append(out / "winner_paths.png")
+    done = len(result.study.trials)
+    print(f"{done} trials in {result.seconds:.1f} s (+{result.eval_seconds:.1f} s to measure the top "
+          f"{len(result.top)}){' - interrupted, kept what was done' if result.interrupted else ''}")
+    if result.winner is None:
+        print("no feasible stroke found", file=sys.stderr)
+        return 1
+    w = result.winner
+    gl = w.crossings[-1]
+    print(f"winner {w.name}: goal line y {gl.y:+.3f} ± {gl.y_std:.3f} m (target {y:+.2f}), "
+          f"success {w.success_rate:.2f}, ball {w.ball_speed:.2f} m/s, cost {w.cost.get('total', float('nan')):.4f}")
+    for p in written:
+        print(f"wrote {p}")
+    return 130 if result.interrupted else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(PROG, lambda: search(argv))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

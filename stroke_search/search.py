@@ -1,0 +1,262 @@
+"""The search loop: ask Optuna for strokes in batches, roll them out, tell it their cost."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import optuna
+from optuna.trial import TrialState
+
+from batter.errors import BatterError
+from batter.strokes import StrokeTable, save
+from stroke_search.candidates import Candidate, CandidateBuilder, StrokeParams
+from stroke_search.cost import CostTerms, CostWeights, stroke_cost
+from stroke_search.measure import StrokeSpec, measure, programs
+from stroke_search.noise import get_preset
+from stroke_search.rollout import RolloutEngine, RolloutResult
+from stroke_search.study import distributions, make_sampler, open_storage, open_study
+
+TARGETS = {"left": 0.6, "center": 0.0, "right": -0.6}
+"""Named targets: goal-line y (m). Left is +y (the robot's left looking at the goal); the
+scoring box spans |y| < 1 and a ball touches a post beyond about 0.97."""
+MAX_TARGET = 0.9
+
+
+def parse_target(text: str) -> tuple[str, float]:
+    """``left``, ``center``, ``right``, or a y in metres inside the goal."""
+    if text in TARGETS:
+        return text, TARGETS[text]
+    try:
+        y = float(text)
+    except ValueError:
+        raise BatterError(f"unknown target {text!r}; choose left, center, right or a y in metres") from None
+    if not math.isfinite(y) or abs(y) > MAX_TARGET:
+        raise BatterError(f"target y {y} m is outside the goal; use |y| <= {MAX_TARGET}")
+    return f"y{y:+.2f}", y
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    target: str
+    target_y: float
+    trials: int
+    rollouts: int = 32
+    noise: str = "default"
+    sampler: str = "tpe"
+    seed: int = 0
+    storage: str | None = None
+    resume: bool = False
+    out: Path = Path("runs/search")
+    batch: int = 8
+    """Trials asked per batched rollout call."""
+    top_k: int = 5
+    eval_rollouts: int = 64
+    """Rollouts of the final, independent measurement of the top candidates."""
+
+    @property
+    def study_name(self) -> str:
+        return f"{self.target}-{self.noise}-r{self.rollouts}-s{self.seed}"
+
+    def to_json(self) -> dict[str, object]:
+        d = asdict(self)
+        d["out"] = str(self.out)
+        return d
+
+
+@dataclass
+class SearchResult:
+    """What a search produced."""
+
+    study: optuna.Study
+    winner: StrokeTable | None
+    top: list[StrokeTable]
+    top_results: list[RolloutResult]
+    top_params: list[StrokeParams]
+    seconds: float
+    """Wall time of the trials (s)."""
+    eval_seconds: float
+    """Wall time of the final measurement (s)."""
+    interrupted: bool = False
+    stats: dict[str, float] = field(default_factory=dict)
+
+
+def write_json(path: Path, data: object) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=2)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def params_of(trial: optuna.trial.FrozenTrial | optuna.Trial) -> StrokeParams:
+    p = dict(trial.params)
+    p["frames"] = int(p["frames"])
+    return StrokeParams(**p)
+
+
+def run_search(
+    cfg: SearchConfig,
+    progress: Callable[[int, int, float], None] | None = None,
+    engine: RolloutEngine | None = None,
+    weights: CostWeights | None = None,
+) -> SearchResult:
+    """Run (or continue) the study to ``cfg.trials`` trials, then measure its best strokes."""
+    preset = get_preset(cfg.noise)
+    storage = open_storage(cfg.storage, cfg.out)
+    sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
+    study = open_study(cfg.study_name, storage, sampler, cfg.resume)
+    engine = engine or RolloutEngine()
+    builder = CandidateBuilder()
+    perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
+    dists = distributions()
+    ik_time, ik_solves, feasible = 0.0, 0, 0
+    t0 = time.perf_counter()
+    interrupted = False
+    pending: list[optuna.Trial] = []
+    try:
+        while _count(study) < cfg.trials:
+            pending = []
+            batch: list[tuple[optuna.Trial, Candidate]] = []
+            for _ in range(min(cfg.batch, cfg.trials - _count(study))):
+                trial = study.ask(dists)
+                pending.append(trial)
+                cand = builder.build(params_of(trial), f"trial{trial.number}", cfg.target_y)
+                ik_time += cand.ik_seconds
+                ik_solves += cand.ik_solves
+                if cand.spec is None:
+                    # An IK failure prunes the trial; it never stops the search.
+                    trial.set_user_attr("reason", cand.reason)
+                    study.tell(trial, state=TrialState.PRUNED)
+                    pending.remove(trial)
+                else:
+                    batch.append((trial, cand))
+            if batch:
+                specs = [c.spec for _, c in batch if c.spec is not None]
+                results = engine.run(programs(specs), perts, [s.swing_start for s in specs])
+                for (trial, cand), spec, r in zip(batch, specs, results, strict=True):
+                    terms = stroke_cost(r, cfg.target_y, weights)
+                    trial.set_user_attr("terms", _finite(terms.as_dict()))
+                    trial.set_user_attr("waypoints", spec.waypoints)
+                    trial.set_user_attr("frames", spec.frames)
+                    study.tell(trial, terms.total)
+                    pending.remove(trial)
+                    feasible += 1
+            if progress is not None:
+                progress(_count(study), cfg.trials, _best(study))
+    except KeyboardInterrupt:
+        interrupted = True
+        for trial in pending:
+            study.tell(trial, state=TrialState.FAIL)
+    seconds = time.perf_counter() - t0
+    stats = {
+        "ik_seconds_per_solve": ik_time / max(ik_solves, 1),
+        "ik_solves": float(ik_solves),
+        "feasible_trials": float(feasible),
+        "physics_steps": float(engine.steps),
+        "ball_only_steps": float(engine.ball_steps),
+    }
+    t1 = time.perf_counter()
+    # After a Ctrl-C the final measurement is kept short: what is done is kept, quickly.
+    top, results, top_params = _measure_top(cfg, study, engine, weights, quick=interrupted)
+    eval_seconds = time.perf_counter() - t1
+    winner = top[0] if top else None
+    return SearchResult(study, winner, top, results, top_params, seconds, eval_seconds, interrupted, stats)
+
+
+def _count(study: optuna.Study) -> int:
+    return len(study.get_trials(deepcopy=False))
+
+
+def _best(study: optuna.Study) -> float:
+    done = [
+        t.value
+        for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+        if t.value is not None
+    ]
+    return min(done) if done else math.inf
+
+
+def _finite(d: dict[str, float]) -> dict[str, float | None]:
+    return {k: (v if math.isfinite(v) else None) for k, v in d.items()}
+
+
+def _measure_top(
+    cfg: SearchConfig,
+    study: optuna.Study,
+    engine: RolloutEngine,
+    weights: CostWeights | None,
+    quick: bool = False,
+) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams]]:
+    """Measure the best trials again under fresh noise draws, and rank them by that."""
+    done = sorted(
+        (t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None),
+        key=lambda t: t.value,  # type: ignore[arg-type, return-value]
+    )[: cfg.top_k]
+    if not done:
+        return [], [], []
+    specs = [
+        StrokeSpec(f"search_{cfg.target}_t{t.number}", t.user_attrs["waypoints"],
+                   {k: int(v) for k, v in t.user_attrs["frames"].items()}, "searched", cfg.target_y)
+        for t in done
+    ]
+    rollouts = cfg.rollouts if quick else max(cfg.eval_rollouts, cfg.rollouts)
+    provenance = {"search": cfg.to_json(), "study": cfg.study_name, "measured_with_seed": cfg.seed + 1}
+    tables, results = measure(engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance)
+    costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
+    order = np.argsort([c.total for c in costs], kind="stable")
+    ranked: list[StrokeTable] = []
+    for rank, i in enumerate(order):
+        t = tables[i]
+        name = f"search_{cfg.target}" if rank == 0 else f"search_{cfg.target}_{rank + 1}"
+        extra = {"trial": done[i].number, "params": params_of(done[i]).as_dict()}
+        ranked.append(
+            StrokeTable(**{**t.__dict__, "name": name, "cost": _clean(costs[i]),
+                           "provenance": {**t.provenance, **extra}})
+        )
+    return ranked, [results[i] for i in order], [params_of(done[i]) for i in order]
+
+
+def _clean(terms: CostTerms) -> dict[str, float]:
+    return {k: v for k, v in terms.as_dict().items() if math.isfinite(v)}
+
+
+def write_outputs(cfg: SearchConfig, result: SearchResult) -> list[Path]:
+    """The winner's table, the top candidates' tables and a summary, each written atomically."""
+    written = []
+    if result.winner is not None:
+        p = cfg.out / f"{result.winner.name}.json"
+        save(result.winner, p)
+        written.append(p)
+        for t in result.top[1:]:
+            q = cfg.out / "top" / f"{t.name}.json"
+            save(t, q)
+            written.append(q)
+    summary = {
+        "config": cfg.to_json(),
+        "trials": len(result.study.trials),
+        "complete": sum(t.state == TrialState.COMPLETE for t in result.study.trials),
+        "pruned": sum(t.state == TrialState.PRUNED for t in result.study.trials),
+        "seconds": result.seconds,
+        "eval_seconds": result.eval_seconds,
+        "interrupted": result.interrupted,
+        "best_trial_cost": _best(result.study) if math.isfinite(_best(result.study)) else None,
+        "winner": result.winner.name if result.winner else None,
+        "winner_cost": result.winner.cost if result.winner else None,
+        "stats": result.stats,
+    }
+    write_json(cfg.out / "summary.json", summary)
+    written.append(cfg.out / "summary.json")
+    return written

@@ -1,0 +1,64 @@
+"""Optuna plumbing: samplers, storages and the search space, with one-line errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import optuna
+from optuna.distributions import FloatDistribution, IntDistribution
+
+from batter.errors import BatterError, choose
+from stroke_search.candidates import FRAMES_RANGE, RANGES
+
+SAMPLERS = ("tpe", "cmaes", "random")
+JOURNAL_NAME = "study.journal"
+
+
+def distributions() -> dict[str, optuna.distributions.BaseDistribution]:
+    d: dict[str, optuna.distributions.BaseDistribution] = {
+        k: FloatDistribution(lo, hi) for k, (lo, hi) in RANGES.items()
+    }
+    d["frames"] = IntDistribution(*FRAMES_RANGE)
+    return d
+
+
+def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampler:
+    choose("sampler", name, SAMPLERS)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    if name == "cmaes":
+        try:
+            import cmaes  # noqa: F401
+        except ImportError:
+            raise BatterError("sampler cmaes needs the 'cmaes' package: pip install cmaes") from None
+        return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=min(20, max(trials // 10, 1)))
+    return optuna.samplers.TPESampler(
+        seed=seed, multivariate=True, n_startup_trials=min(30, max(trials // 5, 4)), constant_liar=True
+    )
+
+
+def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
+    """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
+    if url is None:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        backend = optuna.storages.journal.JournalFileBackend(str(run_dir / JOURNAL_NAME))
+        return optuna.storages.JournalStorage(backend)
+    if not url.startswith(("sqlite:", "postgresql", "mysql")):
+        raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
+    try:
+        return optuna.storages.RDBStorage(url, heartbeat_interval=None)
+    except Exception as e:  # sqlalchemy raises many kinds; all mean the same to a user
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise BatterError(f"cannot open storage {url}: {first}") from None
+
+
+def open_study(
+    name: str, storage: optuna.storages.BaseStorage, sampler: optuna.samplers.BaseSampler, resume: bool
+) -> optuna.Study:
+    try:
+        return optuna.create_study(
+            study_name=name, storage=storage, sampler=sampler, direction="minimize",
+            load_if_exists=resume,
+        )
+    except optuna.exceptions.DuplicatedStudyError:
+        raise BatterError(f"study {name!r} already exists in this storage; pass --resume to continue it") from None
