@@ -43,14 +43,19 @@ class RobotConfig:
     """Largest joint error at a transition (rad)."""
     qd_tol: float = 0.15
     """Largest joint speed at a transition (rad/s)."""
-    threshold: float = 0.05
+    threshold: float = 0.03
     """Least clearance worth a shot (m)."""
-    sigma_k: float = 2.0
+    sigma_k: float = 1.0
     """Spreads of the stroke tables counted into a clearance (1)."""
     settle_limit: int = 15
     """Control steps to wait for the prestroke pose to settle before giving up the shot."""
     outlier_m: float = 0.06
-    """A goalie sample this far from its fit is taken as chasing and kept out of the fit (m)."""
+    """A residual this large means a goalie still carries a chase offset (m)."""
+    chase_zone_x: float = 0.3
+    """While the ball is beyond this x (m) a goalie may chase, so goalie samples are kept out of
+    the sine fits: the first goalie line is 2.0 m, and chasing starts 1.5 m short of it."""
+    trust_fraction: float = 0.5
+    """A sine fit is trusted for shooting once its history spans this fraction of its period."""
     precycle_frames: int = 25
 
 
@@ -97,6 +102,8 @@ class Robot:
         self.transitions: list[tuple[float, str]] = []
         """(time (s), state entered), in order."""
         self._t = 0.0
+        self._zone_start: float | None = None
+        self._clean_after = 0.0
 
     # --- the Controller protocol -----------------------------------------------------------
 
@@ -222,6 +229,23 @@ class Robot:
         return bool(np.all(err < tol) and np.all(np.abs(obs.qd) < qd_tol))
 
     def _learn(self, est: Estimate) -> None:
+        """Feed the goalie fits with samples that can hold no chase offset.
+
+        A goalie chases only while the ball is within 1.5 m short of its line, and its offset
+        then decays at the chase speed, so for as long again at most. Samples from the moment
+        the ball enters the zone until that long after it leaves are kept out of the fits.
+        """
+        t = est.t
+        in_zone = est.ball is None and self._zone_start is not None
+        if est.ball is not None and est.ball[0] > self.config.chase_zone_x:
+            in_zone = True
+        if in_zone:
+            if self._zone_start is None:
+                self._zone_start = t
+            self._clean_after = t + (t - self._zone_start) + 0.1
+        elif self._zone_start is not None:
+            self._zone_start = None
+        clean = self._zone_start is None and t >= self._clean_after
         for i in range(3):
             y = est.goalie_y[i]
             if not np.isfinite(y):
@@ -229,11 +253,13 @@ class Robot:
             name = f"goalie{i + 1}"
             fit = self.predictor.fits.get(name)
             if fit is not None:
-                r = y - float(fit(est.t))
-                self._residuals[i].append(r)
-                if abs(r) > max(self.config.outlier_m, 6 * fit.rms):
-                    continue  # a chase offset: not the sine
-            self.predictor.add_point(est.t, {name: y})
+                self._residuals[i].append(y - float(fit(t)))
+            if clean:
+                self.predictor.add_point(t, {name: y})
+
+    def sine_model(self, i: int, times: np.ndarray) -> np.ndarray:
+        """Goalie i's predicted corner y (m) at ``times`` (s), without chase; NaN before a fit."""
+        return self._sine(i, times)
 
     def _sine(self, i: int, times: np.ndarray) -> np.ndarray:
         name = f"goalie{i + 1}"
@@ -253,6 +279,10 @@ class Robot:
 
     def _choose(self, t: float) -> Shot | None:
         for i in range(3):
-            if self.predictor.fit(f"goalie{i + 1}") is None:
+            fit = self.predictor.fit(f"goalie{i + 1}")
+            if fit is None:
                 return None
+            times, _ = self.predictor.history(f"goalie{i + 1}")
+            if times[-1] - times[0] < self.config.trust_fraction * fit.period:
+                return None  # too little of a period seen to extrapolate seconds ahead
         return self.chooser.choose(t, self._sine, self._offsets(t))

@@ -7,9 +7,13 @@ batter-play --level hard [--seed N] [--rules final|report] [--trace FILE.csv]
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from batter.cli import ArgumentParser, non_negative_int, run
+from batter.errors import BatterError
 from batter.fsm import Robot
 from batter.strokes import DEFAULT_DIR, load_dir
 from batter.trace import TraceWriter, check_writable
@@ -17,6 +21,8 @@ from batter.world.game import Game, GameResult, StepRecord
 from batter.world.levels import LEVEL_NAMES, RULES, get_level
 
 PROG = "batter-play"
+VIDEO_EVERY = 2
+"""Render one video frame every this many control steps (25 fps)."""
 
 
 def parser() -> ArgumentParser:
@@ -34,6 +40,8 @@ def parser() -> ArgumentParser:
     ap.add_argument(
         "--viewer", action="store_true", help="watch in MuJoCo's viewer; 'u' toggles user mode"
     )
+    ap.add_argument("--report", type=Path, help="write a play report (HTML + PNG) into this folder")
+    ap.add_argument("--video", type=Path, help="render the game offscreen into this .gif or .mp4")
     ap.add_argument("--quiet", action="store_true", help="print only the final score line")
     return ap
 
@@ -47,9 +55,33 @@ def play(argv: list[str] | None = None) -> int:
     level = get_level(a.level, a.rules)
     if a.trace is not None:
         check_writable(a.trace)
+    if a.video is not None:
+        check_writable(a.video)
+        if a.video.suffix.lower() not in (".gif", ".mp4"):
+            raise BatterError(f"--video {a.video} must end in .gif or .mp4")
+    if a.report is not None and a.report.exists() and not a.report.is_dir():
+        raise BatterError(f"--report {a.report} exists and is not a directory")
     tables = load_dir(a.strokes)
     robot = Robot(tables, level)
     game = Game(level, robot, seed=a.seed, omniscient=a.omniscient)
+    hooks: list[Callable[[StepRecord], None]] = []
+    recorder = None
+    if a.report is not None:
+        from batter.play_report import PlayRecorder
+
+        recorder = PlayRecorder(game, robot)
+        hooks.append(recorder)
+    frames: list[np.ndarray] = []
+    if a.video is not None:
+        from batter.render import FrameRenderer
+
+        renderer = FrameRenderer(game.model, "overview")
+
+        def film(r: StepRecord) -> None:
+            if round(r.t / 0.02) % VIDEO_EVERY == 0:
+                frames.append(renderer.render_data(game.data))
+
+        hooks.append(film)
     printed = 0
     tty = sys.stderr.isatty() and not a.quiet
 
@@ -90,7 +122,24 @@ def play(argv: list[str] | None = None) -> int:
     if tty:
         print("\r", end="", file=sys.stderr)
     report_tail(result, a.quiet)
+    if recorder is not None and a.report is not None:
+        from batter.play_report import build_play_report
+
+        recorder.save(a.report, result)
+        print(f"wrote {build_play_report(a.report)}")
+    if a.video is not None:
+        from batter.render import write_animation
+
+        print(f"wrote {write_animation(frames, a.video, fps=50 / VIDEO_EVERY)}")
     return 0
+
+
+def _run(game: Game, robot: Robot, every: Callable[[StepRecord], None], viewer: bool) -> GameResult:
+    if viewer:
+        from batter.viewer import watch
+
+        return watch(game, robot, every)
+    return game.run(every)
 
 
 def report_tail(result: GameResult, quiet: bool) -> None:

@@ -19,13 +19,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from batter.control import HoldPose  # noqa: E402
-from batter.fsm import Robot  # noqa: E402
-from batter.strokes import load_dir  # noqa: E402
-from batter.world import tx90l  # noqa: E402
-from batter.world.game import Game  # noqa: E402
-from batter.world.levels import get_level  # noqa: E402
-from batter.world.model import BALL_START, SceneIndex, load_model  # noqa: E402
+from batter.control import HoldPose
+from batter.fsm import Robot
+from batter.strokes import load_dir
+from batter.world import tx90l
+from batter.world.game import Game
+from batter.world.levels import get_level
+from batter.world.model import BALL_START, SceneIndex, load_model
 
 
 def emit(name: str, value: float, unit: str) -> None:

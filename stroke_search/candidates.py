@@ -70,7 +70,9 @@ class StrokeParams:
 
     def normal(self) -> np.ndarray:
         c = math.cos(self.pitch)
-        return np.array([c * math.cos(self.direction), c * math.sin(self.direction), math.sin(self.pitch)])
+        return np.array(
+            [c * math.cos(self.direction), c * math.sin(self.direction), math.sin(self.pitch)]
+        )
 
     def swing(self) -> np.ndarray:
         return np.array([math.cos(self.direction), math.sin(self.direction), 0.0])
@@ -134,14 +136,22 @@ class CandidateBuilder:
         post = solve(pin.SE3(contact.rotation, contact.translation + p.after * swing), seeds)
         if isinstance(post, str):
             return Candidate(p, None, f"poststroke: {post}", seconds, solves)
-        lifted = pin.SE3(contact.rotation, contact.translation + p.after * swing + np.array([0, 0, LIFT]))
+        lifted = pin.SE3(
+            contact.rotation, contact.translation + p.after * swing + np.array([0, 0, LIFT])
+        )
         prerec = solve(lifted, [post, *self.starts])
         if isinstance(prerec, str):
             return Candidate(p, None, f"prerecovery: {prerec}", seconds, solves)
         speed = np.abs(post - pre) / (p.frames * CONTROL_DT)
         if np.any(speed > SWING_SPEED_FRACTION * tx90l.MAX_SPEED):
             j = int(np.argmax(speed / tx90l.MAX_SPEED))
-            return Candidate(p, None, f"swing drives joint {j + 1} at {math.degrees(speed[j]):.0f} deg/s", seconds, solves)
+            return Candidate(
+                p,
+                None,
+                f"swing drives joint {j + 1} at {math.degrees(speed[j]):.0f} deg/s",
+                seconds,
+                solves,
+            )
         rest = tx90l.HOME
         frames = {
             "pre_stroke": frames_for_move(rest, pre),

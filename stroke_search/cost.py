@@ -64,8 +64,14 @@ class CostTerms:
     @property
     def total(self) -> float:
         return (
-            self.target + self.spread + self.miss + self.no_contact + self.early_contact
-            + self.floor + self.limits + self.slow
+            self.target
+            + self.spread
+            + self.miss
+            + self.no_contact
+            + self.early_contact
+            + self.floor
+            + self.limits
+            + self.slow
         )
 
     def as_dict(self) -> dict[str, float]:

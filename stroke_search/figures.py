@@ -8,11 +8,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from batter.world.model import BALL_START, FLOOR_HALF, GOAL_LINE_X, GOALIE_X  # noqa: E402
-from stroke_search.rollout import LINES_X, RolloutResult  # noqa: E402
+from batter.world.model import BALL_START, FLOOR_HALF, GOAL_LINE_X, GOALIE_X
+from stroke_search.rollout import LINES_X, RolloutResult
 
 FIG_DPI = 100
 FAN_SIZE = (9.0, 4.5)
@@ -42,7 +42,9 @@ def draw_field(ax: plt.Axes) -> None:
         ax.axvline(x, color="0.55", lw=0.8, ls="--", zorder=1)
         ax.text(x, fy - 0.15, f"goalie {i + 1}", ha="center", va="top", fontsize=7, color="0.35")
     ax.plot([GOAL_LINE_X, GOAL_LINE_X], [-1.1, 1.15], color=(0.4, 0.3, 0.2), lw=3, zorder=2)
-    ax.add_patch(plt.Rectangle((3.25, -1.0), 0.5, 2.0, fill=False, ec=(0.4, 0.3, 0.2), lw=1, zorder=2))
+    ax.add_patch(
+        plt.Rectangle((3.25, -1.0), 0.5, 2.0, fill=False, ec=(0.4, 0.3, 0.2), lw=1, zorder=2)
+    )
     ax.plot(*BALL_START[:2], "o", color="red", ms=6, zorder=5)
     ax.set_xlim(-1.5, 4.0)
     ax.set_ylim(-fy, fy)
@@ -57,7 +59,9 @@ def draw_fan(data: FanData, path: Path, title: str = "") -> Path:
     colours = plt.cm.tab10(np.arange(len(data.names)) % 10)
     for name, paths, colour in zip(data.names, data.paths, colours, strict=True):
         for k, p in enumerate(paths):
-            ax.plot(p[:, 0], p[:, 1], color=colour, lw=0.7, alpha=0.6, label=name if k == 0 else None)
+            ax.plot(
+                p[:, 0], p[:, 1], color=colour, lw=0.7, alpha=0.6, label=name if k == 0 else None
+            )
     ax.legend(loc="lower left", fontsize=7)
     ax.set_title(title or "ball paths from above")
     fig.tight_layout()

@@ -77,7 +77,10 @@ class PaddleIK:
         return float(min(zs)) + float(tx90l.BASE_POSITION[2])
 
     def solve(
-        self, target: pin.SE3, starts: list[np.ndarray] | None = None, posture: np.ndarray | None = None
+        self,
+        target: pin.SE3,
+        starts: list[np.ndarray] | None = None,
+        posture: np.ndarray | None = None,
     ) -> IKResult:
         """Joint angles putting the link 6 frame at ``target`` (world)."""
         t0 = time.perf_counter()
@@ -87,22 +90,31 @@ class PaddleIK:
         best: IKResult | None = None
         for q0 in starts:
             r = self._solve_from(np.array(q0, dtype=float), local_target, posture)
-            if best is None or (r.ok and not best.ok) or (
-                r.ok == best.ok and r.position_error < best.position_error
+            if (
+                best is None
+                or (r.ok and not best.ok)
+                or (r.ok == best.ok and r.position_error < best.position_error)
             ):
                 best = r
             if r.ok:
                 break
         assert best is not None
-        return IKResult(best.q, best.ok, best.position_error, best.rotation_error,
-                        best.iterations, time.perf_counter() - t0, best.reason)
+        return IKResult(
+            best.q,
+            best.ok,
+            best.position_error,
+            best.rotation_error,
+            best.iterations,
+            time.perf_counter() - t0,
+            best.reason,
+        )
 
     def _solve_from(self, q: np.ndarray, target: pin.SE3, posture: np.ndarray) -> IKResult:
         m, d = self.model, self.data
         err = np.zeros(6)
         it = 0
         last = np.inf
-        for it in range(1, self.max_iter + 1):  # noqa: B007 - the count is reported
+        for it in range(1, self.max_iter + 1):
             pin.framesForwardKinematics(m, d, q)
             current = d.oMf[self.frame]
             err = pin.log6(current.actInv(target)).vector

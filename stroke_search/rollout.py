@@ -144,7 +144,7 @@ class RolloutEngine:
         """Physics steps simulated so far, all phases (for throughput figures)."""
         self.ball_steps = 0
         """Of those, steps of the ball-only model."""
-        self._model_cache: tuple | None = None  # type: ignore[type-arg]
+        self._model_cache: tuple[object, ...] | None = None
 
     def _settle(self) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model, mujoco.MjData(self.model)
@@ -225,7 +225,7 @@ class RolloutEngine:
         every batch out under the same draws."""
         key = tuple(id(p) for p in perturbations)
         if self._model_cache is not None and self._model_cache[0] == key:
-            return self._model_cache[1], self._model_cache[2]
+            return self._model_cache[1], self._model_cache[2]  # type: ignore[return-value]
         models, ball_models = [], []
         for p in perturbations:
             mm = _copy(self.model)
@@ -417,17 +417,22 @@ class _Tracker:
             self.cross_y[rows[k], li] = prev_y[k, h] + a * (y[k, h] - prev_y[k, h])
             if li == 0:
                 self.speed[rows[k]] = np.hypot(vel[k, h, 0], vel[k, h, 1])
-        self._last_x[rows], self._last_y[rows], self._last_t[rows] = x[:, -1], y[:, -1], times[:, -1]
+        self._last_x[rows], self._last_y[rows], self._last_t[rows] = (
+            x[:, -1],
+            y[:, -1],
+            times[:, -1],
+        )
         (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
-        inside = ((x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1)).any(axis=1)
-        fell = (z < 0).any(axis=1)
-        past = (x >= GOAL_LINE_X + 0.05).any(axis=1)
+        inside = np.any((x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1), axis=1)
+        fell = np.any(z < 0, axis=1)
+        past = np.any(x >= GOAL_LINE_X + 0.05, axis=1)
         touched = np.isfinite(self.contact_t[rows])
         settled = times[:, -1] > self.swing[rows] * self.dt + 1.0
         stopped = touched & settled & (np.hypot(vel[:, -1, 0], vel[:, -1, 1]) < STOP_SPEED)
-        for k in np.flatnonzero(inside | fell | past | stopped):
-            code = SCORED if inside[k] else FELL_OFF if fell[k] else WIDE if past[k] else SHORT
-            self._end(int(rows[k]), code)
+        ends = np.select([inside, fell, past, stopped], [SCORED, FELL_OFF, WIDE, SHORT], -1)
+        for k in np.flatnonzero(ends >= 0).tolist():
+            code = ends[k]
+            self._end(int(rows[k]), int(code))
 
     def handoff(self, rows: np.ndarray, last: np.ndarray, qa: int, va: int) -> None:
         self.handed[rows] = True

@@ -37,7 +37,9 @@ def parse_target(text: str) -> tuple[str, float]:
     try:
         y = float(text)
     except ValueError:
-        raise BatterError(f"unknown target {text!r}; choose left, center, right or a y in metres") from None
+        raise BatterError(
+            f"unknown target {text!r}; choose left, center, right or a y in metres"
+        ) from None
     if not math.isfinite(y) or abs(y) > MAX_TARGET:
         raise BatterError(f"target y {y} m is outside the goal; use |y| <= {MAX_TARGET}")
     return f"y{y:+.2f}", y
@@ -86,6 +88,7 @@ class SearchResult:
     """Wall time of the final measurement (s)."""
     interrupted: bool = False
     stats: dict[str, float] = field(default_factory=dict)
+    engine: RolloutEngine = field(default_factory=RolloutEngine)
 
 
 def write_json(path: Path, data: object) -> None:
@@ -146,7 +149,7 @@ def run_search(
             if batch:
                 specs = [c.spec for _, c in batch if c.spec is not None]
                 results = engine.run(programs(specs), perts, [s.swing_start for s in specs])
-                for (trial, cand), spec, r in zip(batch, specs, results, strict=True):
+                for (trial, _), spec, r in zip(batch, specs, results, strict=True):
                     terms = stroke_cost(r, cfg.target_y, weights)
                     trial.set_user_attr("terms", _finite(terms.as_dict()))
                     trial.set_user_attr("waypoints", spec.waypoints)
@@ -173,7 +176,9 @@ def run_search(
     top, results, top_params = _measure_top(cfg, study, engine, weights, quick=interrupted)
     eval_seconds = time.perf_counter() - t1
     winner = top[0] if top else None
-    return SearchResult(study, winner, top, results, top_params, seconds, eval_seconds, interrupted, stats)
+    return SearchResult(
+        study, winner, top, results, top_params, seconds, eval_seconds, interrupted, stats, engine
+    )
 
 
 def _count(study: optuna.Study) -> int:
@@ -208,12 +213,21 @@ def _measure_top(
     if not done:
         return [], [], []
     specs = [
-        StrokeSpec(f"search_{cfg.target}_t{t.number}", t.user_attrs["waypoints"],
-                   {k: int(v) for k, v in t.user_attrs["frames"].items()}, "searched", cfg.target_y)
+        StrokeSpec(
+            f"search_{cfg.target}_t{t.number}",
+            t.user_attrs["waypoints"],
+            {k: int(v) for k, v in t.user_attrs["frames"].items()},
+            "searched",
+            cfg.target_y,
+        )
         for t in done
     ]
     rollouts = cfg.rollouts if quick else max(cfg.eval_rollouts, cfg.rollouts)
-    provenance = {"search": cfg.to_json(), "study": cfg.study_name, "measured_with_seed": cfg.seed + 1}
+    provenance = {
+        "search": cfg.to_json(),
+        "study": cfg.study_name,
+        "measured_with_seed": cfg.seed + 1,
+    }
     tables, results = measure(engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance)
     costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
     order = np.argsort([c.total for c in costs], kind="stable")
@@ -223,8 +237,14 @@ def _measure_top(
         name = f"search_{cfg.target}" if rank == 0 else f"search_{cfg.target}_{rank + 1}"
         extra = {"trial": done[i].number, "params": params_of(done[i]).as_dict()}
         ranked.append(
-            StrokeTable(**{**t.__dict__, "name": name, "cost": _clean(costs[i]),
-                           "provenance": {**t.provenance, **extra}})
+            StrokeTable(
+                **{
+                    **t.__dict__,
+                    "name": name,
+                    "cost": _clean(costs[i]),
+                    "provenance": {**t.provenance, **extra},
+                }
+            )
         )
     return ranked, [results[i] for i in order], [params_of(done[i]) for i in order]
 

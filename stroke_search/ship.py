@@ -34,15 +34,29 @@ def ship(argv: list[str] | None) -> int:
         out = a.runs / name
         if out.exists():
             shutil.rmtree(out)
-        code = search_main(["--target", target, "--trials", str(a.trials), "--seed", str(a.seed),
-                            "--out", str(out), "--quiet"])
+        code = search_main(
+            [
+                "--target",
+                target,
+                "--trials",
+                str(a.trials),
+                "--seed",
+                str(a.seed),
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
         if code != 0:
             print(f"search for {target} failed ({code})", file=sys.stderr)
             return code
         winner = load(out / f"search_{name}.json")
         shutil.copy(out / f"search_{name}.json", a.strokes / f"search_{name}.json")
-        print(f"installed {winner.name}: goal line y {winner.crossings[-1].y:+.3f} ± "
-              f"{winner.crossings[-1].y_std:.3f} m, {winner.ball_speed:.2f} m/s", flush=True)
+        print(
+            f"installed {winner.name}: goal line y {winner.crossings[-1].y:+.3f} ± "
+            f"{winner.crossings[-1].y_std:.3f} m, {winner.ball_speed:.2f} m/s",
+            flush=True,
+        )
     return 0
 
 

@@ -30,10 +30,17 @@ def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampl
         try:
             import cmaes  # noqa: F401
         except ImportError:
-            raise BatterError("sampler cmaes needs the 'cmaes' package: pip install cmaes") from None
-        return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=min(20, max(trials // 10, 1)))
+            raise BatterError(
+                "sampler cmaes needs the 'cmaes' package: pip install cmaes"
+            ) from None
+        return optuna.samplers.CmaEsSampler(
+            seed=seed, n_startup_trials=min(20, max(trials // 10, 1))
+        )
     return optuna.samplers.TPESampler(
-        seed=seed, multivariate=True, n_startup_trials=min(30, max(trials // 5, 4)), constant_liar=True
+        seed=seed,
+        multivariate=True,
+        n_startup_trials=min(30, max(trials // 5, 4)),
+        constant_liar=True,
     )
 
 
@@ -41,7 +48,9 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
     """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
     if url is None:
         run_dir.mkdir(parents=True, exist_ok=True)
-        backend = optuna.storages.journal.JournalFileBackend(str(run_dir / JOURNAL_NAME))
+        from optuna.storages.journal import JournalFileBackend
+
+        backend = JournalFileBackend(str(run_dir / JOURNAL_NAME))
         return optuna.storages.JournalStorage(backend)
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
         raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
@@ -53,12 +62,20 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
 
 
 def open_study(
-    name: str, storage: optuna.storages.BaseStorage, sampler: optuna.samplers.BaseSampler, resume: bool
+    name: str,
+    storage: optuna.storages.BaseStorage,
+    sampler: optuna.samplers.BaseSampler,
+    resume: bool,
 ) -> optuna.Study:
     try:
         return optuna.create_study(
-            study_name=name, storage=storage, sampler=sampler, direction="minimize",
+            study_name=name,
+            storage=storage,
+            sampler=sampler,
+            direction="minimize",
             load_if_exists=resume,
         )
     except optuna.exceptions.DuplicatedStudyError:
-        raise BatterError(f"study {name!r} already exists in this storage; pass --resume to continue it") from None
+        raise BatterError(
+            f"study {name!r} already exists in this storage; pass --resume to continue it"
+        ) from None

@@ -1,0 +1,112 @@
+"""Offscreen pictures of the world with MuJoCo's renderer (EGL or OSMesa, no GPU needed).
+
+Shadows and reflections are off in the scene, and the geometry is boxes, capsules and one
+sphere, so a frame costs milliseconds on a CPU.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from batter.errors import BatterError
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco
+
+FRAME_SIZE = (240, 320)
+"""Rendered frame height and width (px)."""
+
+
+class FrameRenderer:
+    """Renders states of one model from a named camera."""
+
+    def __init__(
+        self, model: mujoco.MjModel, camera: str = "overview", size: tuple[int, int] = FRAME_SIZE
+    ):
+        self.model = model
+        self.camera = camera
+        try:
+            self._renderer = mujoco.Renderer(model, size[0], size[1])
+        except Exception as e:  # no EGL/OSMesa on this machine
+            raise BatterError(
+                f"offscreen rendering is unavailable (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): {e}"
+            ) from None
+        self._data = mujoco.MjData(model)
+
+    def render_data(self, data: mujoco.MjData) -> np.ndarray:
+        self._renderer.update_scene(data, camera=self.camera)
+        return self._renderer.render().copy()
+
+    def render_qpos(self, qpos: np.ndarray, mocap_pos: np.ndarray | None = None) -> np.ndarray:
+        d = self._data
+        d.qpos[:] = qpos
+        if mocap_pos is not None:
+            d.mocap_pos[:] = mocap_pos
+        mujoco.mj_forward(self.model, d)
+        return self.render_data(d)
+
+    def close(self) -> None:
+        self._renderer.close()
+
+
+def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
+    """Write frames as a GIF (Pillow) or an MP4 (ffmpeg), atomically."""
+    from PIL import Image
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise BatterError(f"video {path} must end in .gif or .mp4")
+    if not frames:
+        raise BatterError("no frames to write")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        if suffix == ".gif":
+            images = [Image.fromarray(f) for f in frames]
+            images[0].save(
+                tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+            )
+        else:
+            ffmpeg = shutil.which("ffmpeg")
+            if ffmpeg is None:
+                raise BatterError("an .mp4 video needs ffmpeg on the PATH; ask for a .gif instead")
+            h, w, _ = frames[0].shape
+            proc = subprocess.run(
+                [
+                    ffmpeg,
+                    "-y",
+                    "-loglevel",
+                    "error",
+                    "-f",
+                    "rawvideo",
+                    "-pix_fmt",
+                    "rgb24",
+                    "-s",
+                    f"{w}x{h}",
+                    "-r",
+                    str(fps),
+                    "-i",
+                    "-",
+                    "-pix_fmt",
+                    "yuv420p",
+                    str(tmp),
+                ],
+                input=b"".join(f.tobytes() for f in frames),
+                check=False,
+            )
+            if proc.returncode != 0:
+                raise BatterError(f"ffmpeg failed to write {path}")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path

@@ -1,0 +1,79 @@
+"""The cost on constructed ball paths."""
+
+import numpy as np
+import pytest
+
+from stroke_search.cost import CostWeights, stroke_cost
+from stroke_search.rollout import NO_CONTACT, SCORED, WIDE, RolloutResult
+
+
+def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
+    n = len(ys)
+    cy = np.tile(np.array(ys, dtype=float)[:, None], (1, 4))
+    return RolloutResult(
+        cross_t=np.where(np.isfinite(cy), 1.0, np.nan),
+        cross_y=cy,
+        speed=np.full(n, speed),
+        contact_t=np.full(n, 0.5),
+        early_contact=np.zeros(n, bool) if early is None else np.array(early),
+        outcome=np.full(n, SCORED) if outcomes is None else np.array(outcomes),
+        floor_contact=np.zeros(n) if floor is None else np.array(floor, dtype=float),
+        limit_time=np.zeros(n),
+        speed_time=np.zeros(n),
+        paths=tuple(np.zeros((0, 3)) for _ in range(n)),
+    )
+
+
+def test_perfect_stroke_costs_nothing():
+    c = stroke_cost(result([0.6] * 8), 0.6)
+    assert c.total == pytest.approx(0.0) and c.success_rate == 1
+
+
+def test_target_and_spread_terms():
+    w = CostWeights()
+    c = stroke_cost(result([0.5, 0.7, 0.5, 0.7]), 0.0, w)
+    assert c.target == pytest.approx(0.6)
+    assert c.spread == pytest.approx(w.spread_weight * 0.1)
+
+
+def test_penalties():
+    w = CostWeights()
+    r = result(
+        [0.0, 0.0, np.nan, 1.2],
+        outcomes=[SCORED, SCORED, NO_CONTACT, WIDE],
+        early=[True, False, False, False],
+        floor=[0, 0.1, 0, 0],
+    )
+    c = stroke_cost(r, 0.0, w)
+    assert c.miss == pytest.approx(w.miss_weight * 0.5)
+    assert c.no_contact == pytest.approx(w.no_contact_weight * 0.25)
+    assert c.early_contact == pytest.approx(w.early_weight * 0.25)
+    assert c.floor == pytest.approx(w.floor_weight * 0.25)
+    assert c.success_rate == pytest.approx(0.5)
+    assert c.total == pytest.approx(
+        sum(
+            v
+            for k, v in c.as_dict().items()
+            if k
+            in (
+                "target",
+                "spread",
+                "miss",
+                "no_contact",
+                "early_contact",
+                "floor",
+                "limits",
+                "slow",
+            )
+        )
+    )
+
+
+def test_slow_ball_and_unreached_goal():
+    w = CostWeights()
+    assert stroke_cost(result([0.0] * 4, speed=2.0), 0.0, w).slow == pytest.approx(
+        w.slow_weight * (w.fast_speed - 2.0) / w.fast_speed
+    )
+    assert stroke_cost(result([0.0] * 4, speed=9.0), 0.0, w).slow == 0
+    c = stroke_cost(result([np.nan] * 4, outcomes=[NO_CONTACT] * 4), 0.0, w)
+    assert c.target == w.unreached

@@ -1,0 +1,81 @@
+"""Rollouts: deterministic, and the same physics as play."""
+
+import numpy as np
+import pytest
+
+from batter.world import tx90l
+from batter.world.game import Game
+from batter.world.levels import get_level
+from stroke_search.measure import programs
+from stroke_search.noise import get_preset
+from stroke_search.remeasure_hand import hand_specs
+from stroke_search.rollout import SCORED, RolloutEngine
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return RolloutEngine()
+
+
+def test_known_stroke_is_deterministic(engine):
+    specs = hand_specs()
+    perts = engine.perturbations(8, get_preset("default"), 3)
+    a = engine.run(programs(specs), perts, [s.swing_start for s in specs])
+    b = engine.run(programs(specs), perts, [s.swing_start for s in specs])
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x.cross_y, y.cross_y, equal_nan=True)
+        assert np.array_equal(x.cross_t, y.cross_t, equal_nan=True)
+        assert np.array_equal(x.outcome, y.outcome)
+    # A different seed draws different noise, and so different paths.
+    c = engine.run(
+        programs(specs),
+        engine.perturbations(8, get_preset("default"), 4),
+        [s.swing_start for s in specs],
+    )
+    assert not np.array_equal(a[0].cross_y, c[0].cross_y)
+
+
+def test_hand_strokes_score_in_the_nominal_world(engine):
+    specs = hand_specs()
+    res = engine.run(
+        programs(specs),
+        engine.perturbations(1, get_preset("none"), 0),
+        [s.swing_start for s in specs],
+    )
+    for r in res:
+        assert r.outcome[0] == SCORED
+        assert np.all(np.isfinite(r.cross_y[0]))
+        assert np.all(np.diff(r.cross_t[0]) > 0)  # lines crossed in order
+
+
+class Replay:
+    state = "replay"
+
+    def __init__(self, setpoints, delay):
+        self.setpoints = list(setpoints)
+        self.delay = delay
+
+    def step(self, obs):
+        if self.delay > 0:
+            self.delay -= 1
+            return self.setpoints[0].__class__(tx90l.HOME, np.zeros(6))
+        return self.setpoints.pop(0) if len(self.setpoints) > 1 else self.setpoints[0]
+
+
+def test_rollout_matches_play(engine):
+    """The same setpoints from the same settled start give the same ball path in play."""
+    spec = next(s for s in hand_specs() if s.name == "hand_center")
+    (r,) = engine.run(
+        programs([spec]), engine.perturbations(1, get_preset("none"), 0), [spec.swing_start]
+    )
+    settle = 100  # control steps: the engine's snapshot settles the ball for 2 s
+    g = Game(get_level("easy", "report"), Replay(programs([spec])[0], settle), seed=0)
+    xs = []
+    for _ in range(settle + 150):
+        g.step()
+        xs.append((g.t - settle * 0.02, *g.ball_pos))
+    xs = np.array(xs)
+    k = np.flatnonzero(xs[:, 1] >= 2.0)[0]
+    # Not bit-identical (play's solver warm start and chunking differ), but the same path.
+    assert xs[k, 2] == pytest.approx(r.cross_y[0, 0], abs=0.02)
+    assert xs[k, 0] == pytest.approx(r.cross_t[0, 0], abs=0.05)
