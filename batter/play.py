@@ -105,20 +105,17 @@ def play(argv: list[str] | None = None) -> int:
             f"level {level.name}, rules {level.rules}, seed {a.seed}, strokes: "
             + ", ".join(t.name for t in tables)
         )
-    if a.viewer:
-        from batter.viewer import watch
+    def every(r: StepRecord) -> None:
+        for h in hooks:
+            h(r)
+        report(r)
 
-        result = watch(game, robot, report)
-    elif a.trace is not None:
+    if a.trace is not None:
         with TraceWriter(a.trace) as writer:
-
-            def both(r: StepRecord) -> None:
-                writer(r)
-                report(r)
-
-            result = game.run(both)
+            hooks.insert(0, writer)
+            result = _run(game, robot, every, a.viewer)
     else:
-        result = game.run(report)
+        result = _run(game, robot, every, a.viewer)
     if tty:
         print("\r", end="", file=sys.stderr)
     report_tail(result, a.quiet)

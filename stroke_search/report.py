@@ -227,7 +227,7 @@ def build_search_report(run_dir: Path) -> Path:
             "<h2>Winner against the hand-tuned baseline</h2><img src='baseline.png' alt='baseline'>"
             + table_html(table_rows(both, target_y), top[0][0])
         )
-    study = _load_study(run_dir, cfg)
+    study = _load_study(run_dir, cfg, str(summary.get("study", "")))
     if study is not None:
         draw_optuna(study, out)
         parts.append(
@@ -251,8 +251,7 @@ def build_search_report(run_dir: Path) -> Path:
     return out / "index.html"
 
 
-def _load_study(run_dir: Path, cfg: dict[str, object]) -> optuna.Study | None:
-    name = f"{cfg['target']}-{cfg['noise']}-r{cfg['rollouts']}-s{cfg['seed']}"
+def _load_study(run_dir: Path, cfg: dict[str, object], name: str) -> optuna.Study | None:
     storage_url = cfg.get("storage")
     if storage_url is None and not (run_dir / "study.journal").is_file():
         return None

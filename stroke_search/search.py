@@ -65,7 +65,7 @@ class SearchConfig:
 
     @property
     def study_name(self) -> str:
-        return f"{self.target}-{self.noise}-r{self.rollouts}-s{self.seed}"
+        return f"{self.target}-{self.sampler}-{self.noise}-r{self.rollouts}-s{self.seed}"
 
     def to_json(self) -> dict[str, object]:
         d = asdict(self)
@@ -257,7 +257,7 @@ def write_outputs(cfg: SearchConfig, result: SearchResult) -> list[Path]:
     """The winner's table, the top candidates' tables and a summary, each written atomically."""
     written = []
     if result.winner is not None:
-        p = cfg.out / f"{result.winner.name}.json"
+        p = cfg.out / "strokes" / f"{result.winner.name}.json"  # a stroke directory of its own
         save(result.winner, p)
         written.append(p)
         for t in result.top[1:]:
@@ -266,6 +266,7 @@ def write_outputs(cfg: SearchConfig, result: SearchResult) -> list[Path]:
             written.append(q)
     summary = {
         "config": cfg.to_json(),
+        "study": cfg.study_name,
         "trials": len(result.study.trials),
         "complete": sum(t.state == TrialState.COMPLETE for t in result.study.trials),
         "pruned": sum(t.state == TrialState.PRUNED for t in result.study.trials),

@@ -50,8 +50,9 @@ def ship(argv: list[str] | None) -> int:
         if code != 0:
             print(f"search for {target} failed ({code})", file=sys.stderr)
             return code
-        winner = load(out / f"search_{name}.json")
-        shutil.copy(out / f"search_{name}.json", a.strokes / f"search_{name}.json")
+        table = out / "strokes" / f"search_{name}.json"
+        winner = load(table)
+        shutil.copy(table, a.strokes / table.name)
         print(
             f"installed {winner.name}: goal line y {winner.crossings[-1].y:+.3f} ± "
             f"{winner.crossings[-1].y_std:.3f} m, {winner.ball_speed:.2f} m/s",

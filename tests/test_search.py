@@ -1,0 +1,93 @@
+"""batter-search end to end: tiny studies, resume, reproducibility, storages and errors."""
+
+import json
+import subprocess
+import sys
+
+import optuna
+import pytest
+
+from batter.strokes import load, load_dir
+from stroke_search.cli import main
+from stroke_search.search import SearchConfig, parse_target, run_search
+
+TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4"]
+
+
+def trial_params(out, name):
+    storage = optuna.storages.JournalStorage(
+        optuna.storages.journal.JournalFileBackend(str(out / "study.journal"))
+    )
+    study = optuna.load_study(study_name=name, storage=storage)
+    return [(t.number, t.state.name, t.params) for t in study.trials]
+
+
+@pytest.mark.slow
+def test_tiny_search_writes_a_table_the_runtime_loads(tmp_path):
+    out = tmp_path / "run"
+    assert main(["--target", "center", *TINY, "--out", str(out), "--quiet"]) == 0
+    table = load(out / "strokes" / "search_center.json")
+    assert table.kind == "searched" and table.target_y == 0.0
+    assert table.provenance["search"]["trials"] == 8 and "versions" in table.provenance
+    assert len(table.crossings) == 4 and 0 <= table.success_rate <= 1
+    for k in ("target", "spread", "miss", "slow", "total"):
+        assert k in table.cost
+    # The run folder's strokes/ is a stroke directory batter-play can use as it is.
+    assert [t.name for t in load_dir(out / "strokes")] == ["search_center"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trials"] == 8
+    assert (out / "report" / "index.html").is_file()
+
+
+@pytest.mark.slow
+def test_same_seed_same_trials_and_resume(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out in (a, b):
+        assert main(["--target", "left", *TINY, "--seed", "3", "--out", str(out), "--quiet"]) == 0
+    name = "left-tpe-default-r4-s3"
+    assert trial_params(a, name) == trial_params(b, name)
+    # --resume continues the same study up to the new trial count.
+    assert main(["--target", "left", "--trials", "12", "--rollouts", "4", "--batch", "4",
+                 "--seed", "3", "--out", str(a), "--resume", "--quiet"]) == 0
+    resumed = trial_params(a, name)
+    assert len(resumed) == 12 and resumed[:8] == trial_params(b, name)
+    # Without --resume an existing study is an error, not a silent overwrite.
+    r = subprocess.run([sys.executable, "-m", "stroke_search.cli", "--target", "left", *TINY,
+                        "--seed", "3", "--out", str(a)], capture_output=True, text=True)
+    assert r.returncode == 2 and "--resume" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_sqlite_storage_and_other_samplers(tmp_path):
+    url = f"sqlite:///{tmp_path / 's.db'}"
+    for sampler in ("random", "cmaes"):
+        cfg = SearchConfig("center", 0.0, trials=6, rollouts=2, sampler=sampler, storage=url,
+                           out=tmp_path / sampler, batch=3, top_k=1, eval_rollouts=2)
+        r = run_search(cfg)
+        assert len(r.study.trials) == 6
+    names = optuna.get_all_study_names(url)
+    assert sorted(names) == ["center-cmaes-default-r2-s0", "center-random-default-r2-s0"]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--target", "nowhere"], "unknown target"),
+        (["--target", "3.0"], "outside the goal"),
+        (["--target", "left", "--trials", "0"], "at least 1"),
+        (["--target", "left", "--noise", "loud"], "noise preset"),
+        (["--target", "left", "--sampler", "grid"], "sampler"),
+        (["--target", "left", "--storage", "postgresql://nobody@127.0.0.1:1/none"], "cannot open storage"),
+        (["--target", "left", "--storage", "ftp://x"], "not an RDB URL"),
+    ],
+)
+def test_bad_input(tmp_path, args, message):
+    r = subprocess.run([sys.executable, "-m", "stroke_search.cli", *args, "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_targets():
+    assert parse_target("left") == ("left", 0.6)
+    assert parse_target("-0.35") == ("y-0.35", -0.35)
