@@ -105,6 +105,7 @@ def play(argv: list[str] | None = None) -> int:
             f"level {level.name}, rules {level.rules}, seed {a.seed}, strokes: "
             + ", ".join(t.name for t in tables)
         )
+
     def every(r: StepRecord) -> None:
         for h in hooks:
             h(r)

@@ -215,6 +215,13 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
     names = [t.name for t in tables]
     if len(set(names)) != len(names):
         raise BatterError(f"stroke directory {d} has two tables with one name")
+    rest = tables[0].pose("postrecovery")
+    for t in tables[1:]:
+        if not np.allclose(t.pose("postrecovery"), rest, atol=1e-6):
+            # The robot waits in one rest pose; each table's timing assumes it starts there.
+            raise BatterError(
+                f"stroke tables in {d} rest in different poses ({tables[0].name} and {t.name})"
+            )
     return tables
 
 

@@ -14,6 +14,8 @@ import sys
 import time
 from collections.abc import Callable
 
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen figures
+
 import mujoco
 import numpy as np
 
@@ -82,7 +84,136 @@ def bench_robot() -> None:
     emit("controller_steps_over_20ms", float(np.sum(c > 20.0)), "steps")
 
 
-BENCHES: dict[str, Callable[[], None]] = {"world": bench_world, "robot": bench_robot}
+def _rollout_rate(threads: int, nbatch: int = 64, nstep: int = 500) -> tuple[float, float]:
+    """(rollout steps/s, raw mj_step steps/s) of the full scene from the search's snapshot."""
+    import mujoco.rollout
+
+    from stroke_search.rollout import RolloutEngine
+
+    eng = RolloutEngine(threads=threads)
+    m = eng.model
+    ctrl = np.tile(tx90l.HOME, (nbatch, nstep, 1))
+    state = np.tile(eng.snapshot, (nbatch, 1))
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+
+    def roll() -> float:
+        t = time.perf_counter()
+        mujoco.rollout.rollout(m, datas, state, ctrl)
+        return nbatch * nstep / (time.perf_counter() - t)
+
+    def raw() -> float:
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, eng.snapshot, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        d.ctrl[:] = tx90l.HOME
+        t = time.perf_counter()
+        for _ in range(nstep * 8):
+            mujoco.mj_step(m, d)
+        return nstep * 8 / (time.perf_counter() - t)
+
+    return best_of(3, roll), best_of(3, raw)
+
+
+def bench_rollout() -> None:
+    one, raw1 = _rollout_rate(1)
+    two, _ = _rollout_rate(2)
+    emit("rollout_1thread", one, "steps/s")
+    emit("rollout_1thread_vs_mj_step", one / raw1, "ratio")
+    emit("rollout_2threads", two, "steps/s")
+    emit("rollout_2threads_vs_1thread", two / one, "ratio")
+
+
+def bench_ik() -> None:
+    from stroke_search.candidates import FRAMES_RANGE, RANGES, CandidateBuilder, StrokeParams
+
+    b = CandidateBuilder()
+    rng = np.random.default_rng(0)
+    seconds, solves, ok_s, ok_n = 0.0, 0, 0.0, 0
+    for _ in range(300):
+        p = StrokeParams(
+            **{k: float(rng.uniform(*v)) for k, v in RANGES.items()},
+            frames=int(rng.integers(*FRAMES_RANGE)),
+        )
+        c = b.build(p, "bench")
+        seconds += c.ik_seconds
+        solves += c.ik_solves
+        if c.spec is not None:
+            ok_s += c.ik_seconds
+            ok_n += c.ik_solves
+    emit("ik_per_solve", seconds / solves * 1e3, "ms")
+    emit("ik_per_solve_feasible_candidates", ok_s / max(ok_n, 1) * 1e3, "ms")
+
+
+def _search(trials: int, rollouts: int, sampler: str = "tpe", seed: int = 0) -> tuple[float, float]:
+    """(seconds, best cost) of a search in a temporary folder."""
+    import tempfile
+    from pathlib import Path
+
+    import optuna
+
+    from stroke_search.search import SearchConfig, run_search
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = SearchConfig("left", 0.6, trials, rollouts, sampler=sampler, seed=seed, out=Path(tmp))
+        r = run_search(cfg)
+        best = min(t.value for t in r.study.trials if t.value is not None)
+        return r.seconds, best
+
+
+def bench_search() -> None:
+    seconds, _ = _search(500, 32)
+    emit("search_left_500x32", seconds, "s")
+    for trials in (100, 200):
+        emit(f"search_left_{trials}x32", _search(trials, 32)[0], "s")
+    for rollouts in (8, 16):
+        emit(f"search_left_200x{rollouts}", _search(200, rollouts)[0], "s")
+    for sampler in ("tpe", "random"):
+        costs = [_search(200, 16, sampler, seed)[1] for seed in (0, 1)]
+        emit(f"best_cost_200x16_{sampler}", float(np.mean(costs)), "cost")
+
+
+def bench_report() -> None:
+    import tempfile
+    from pathlib import Path
+
+    import optuna
+
+    from stroke_search.cli import main as search_main
+    from stroke_search.report import build_search_report
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        import contextlib
+        import io
+
+        with contextlib.redirect_stdout(io.StringIO()):
+            search_main(
+                [
+                    "--target",
+                    "center",
+                    "--trials",
+                    "24",
+                    "--rollouts",
+                    "8",
+                    "--out",
+                    str(out),
+                    "--quiet",
+                ]
+            )
+        t = time.perf_counter()
+        build_search_report(out)
+        emit("search_report_build", time.perf_counter() - t, "s")
+
+
+BENCHES: dict[str, Callable[[], None]] = {
+    "world": bench_world,
+    "robot": bench_robot,
+    "rollout": bench_rollout,
+    "ik": bench_ik,
+    "report": bench_report,
+    "search": bench_search,
+}
 
 
 def main() -> int:

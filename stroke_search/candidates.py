@@ -95,10 +95,14 @@ class Candidate:
 
 
 class CandidateBuilder:
-    """Parameters -> waypoints, with one IK solver reused across candidates."""
+    """Parameters -> waypoints, with one IK solver reused across candidates.
 
-    def __init__(self) -> None:
+    Every stroke starts from and returns to ``rest``, which the rollouts also start from.
+    """
+
+    def __init__(self, rest: np.ndarray = tx90l.READY) -> None:
         self.ik = PaddleIK()
+        self.rest = np.array(rest, dtype=float)
         self.starts = [
             tx90l.HOME,
             np.array([1.0, -0.98, 1.40, 1.67, 0.0, 1.6]),
@@ -152,7 +156,7 @@ class CandidateBuilder:
                 seconds,
                 solves,
             )
-        rest = tx90l.HOME
+        rest = self.rest
         frames = {
             "pre_stroke": frames_for_move(rest, pre),
             "stroke": int(p.frames),

@@ -118,12 +118,12 @@ def search(argv: list[str] | None) -> int:
 def save_artifacts(cfg: SearchConfig, result: SearchResult) -> list[Path]:
     """Rollouts of the top candidates and of the hand-tuned baseline (same noise, same draws),
     and the winner's nominal replay, so that reports rebuild without running anything."""
-    from stroke_search.remeasure_hand import hand_specs
+    from stroke_search.remeasure_hand import hand_engine, hand_specs
 
     assert result.winner is not None
     engine = result.engine
     rollouts = result.top[0].rollouts
-    _, baseline = measure(engine, hand_specs(), cfg.noise, rollouts, cfg.seed + 1)
+    _, baseline = measure(hand_engine(), hand_specs(), cfg.noise, rollouts, cfg.seed + 1)
     groups = {
         "top": [(t.name, r) for t, r in zip(result.top, result.top_results, strict=True)],
         "baseline": [(s.name, r) for s, r in zip(hand_specs(), baseline, strict=True)],

@@ -11,9 +11,9 @@ import numpy as np
 
 from batter import __version__
 from batter.control import Setpoint
+from batter.errors import BatterError
 from batter.motion import program_setpoints
 from batter.strokes import HOLD_FRAMES, LINES_X, Crossing, StrokeTable
-from batter.world import tx90l
 from stroke_search.noise import get_preset
 from stroke_search.rollout import SCORED, RolloutEngine, RolloutResult
 
@@ -44,11 +44,22 @@ class StrokeSpec:
 
 
 def programs(specs: list[StrokeSpec]) -> list[list[Setpoint]]:
+    """Each stroke's setpoints, from its own rest pose (postrecovery) round to it again."""
     out = []
     for s in specs:
         t = s.table(crossings=(), success_rate=0.0, rollouts=0, noise="")
-        out.append(program_setpoints(t.segments(tx90l.HOME)))
+        out.append(program_setpoints(t.segments(t.pose("postrecovery"))))
     return out
+
+
+def check_rest(engine: RolloutEngine, specs: list[StrokeSpec]) -> None:
+    """Rollouts start with the arm at the engine's rest pose; a stroke must start there too."""
+    for s in specs:
+        if not np.allclose(s.waypoints["postrecovery"], engine.rest, atol=1e-9):
+            raise BatterError(
+                f"stroke {s.name!r} rests at {np.round(s.waypoints['postrecovery'], 3).tolist()}, "
+                f"but the rollouts start at {np.round(engine.rest, 3).tolist()}"
+            )
 
 
 def crossings_of(r: RolloutResult) -> tuple[Crossing, ...]:
@@ -96,6 +107,7 @@ def measure(
     costs: list[dict[str, float]] | None = None,
 ) -> tuple[list[StrokeTable], list[RolloutResult]]:
     """Roll every spec out ``rollouts`` times under ``noise`` and build its table."""
+    check_rest(engine, specs)
     perts = engine.perturbations(rollouts, get_preset(noise), seed)
     results = engine.run(programs(specs), perts, [s.swing_start for s in specs])
     tables = []

@@ -14,11 +14,17 @@ from pathlib import Path
 
 from batter.errors import BatterError
 from batter.strokes import DEFAULT_DIR, save
+from batter.world import tx90l
 from stroke_search.hand_tuned import FRAMES, HAND_TUNED, hand_waypoints
 from stroke_search.measure import StrokeSpec, measure
 from stroke_search.rollout import RolloutEngine
 
 HAND_DIR = DEFAULT_DIR / "hand"
+
+
+def hand_engine() -> RolloutEngine:
+    """Rollouts from the report's rest pose, where its strokes start."""
+    return RolloutEngine(rest=tx90l.HOME)
 
 
 def hand_specs() -> list[StrokeSpec]:
@@ -37,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         tables, _ = measure(
-            RolloutEngine(),
+            hand_engine(),
             hand_specs(),
             a.noise,
             a.rollouts,

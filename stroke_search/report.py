@@ -234,21 +234,29 @@ def build_search_report(run_dir: Path) -> Path:
             "<h2>Optimization</h2><img src='history.png' alt='history'> <img src='importances.png' alt='importances'>"
         )
     if (run_dir / FILM).is_file():
-        from batter.render import FrameRenderer
-        from batter.world.model import load_model
-
-        qpos = load_film(run_dir / FILM)
-        idx = film_indices(len(qpos))
-        r = FrameRenderer(load_model(), "overview")
-        frames = [r.render_qpos(qpos[i]) for i in idx]
-        r.close()
-        draw_filmstrip(frames, [0.02 * (i + 1) for i in idx], out / "filmstrip.png")
-        parts.append("<h2>The winner's stroke</h2><img src='filmstrip.png' alt='filmstrip'>")
+        parts.append(_filmstrip(run_dir, out))
     parts.append(
         f"<p><small>Built in {time.perf_counter() - t0:.2f} s from {html.escape(str(run_dir))}.</small></p>"
     )
     write_page(out / "index.html", f"Stroke search: {cfg['target']}", "\n".join(parts))
     return out / "index.html"
+
+
+def _filmstrip(run_dir: Path, out: Path) -> str:
+    """The winner's stroke as frames, or a note saying why there are none (no GL here)."""
+    from batter.render import FrameRenderer
+    from batter.world.model import load_model
+
+    qpos = load_film(run_dir / FILM)
+    idx = film_indices(len(qpos))
+    try:
+        r = FrameRenderer(load_model(), "overview")
+    except BatterError as e:
+        return f"<h2>The winner's stroke</h2><p>No filmstrip: {html.escape(str(e))}</p>"
+    frames = [r.render_qpos(qpos[i]) for i in idx]
+    r.close()
+    draw_filmstrip(frames, [0.02 * (i + 1) for i in idx], out / "filmstrip.png")
+    return "<h2>The winner's stroke</h2><img src='filmstrip.png' alt='filmstrip'>"
 
 
 def _load_study(run_dir: Path, cfg: dict[str, object], name: str) -> optuna.Study | None:

@@ -127,7 +127,10 @@ class RolloutEngine:
         physics_dt: float = PHYSICS_DT,
         threads: int | None = None,
         chunk_steps: int = 50,
+        rest: np.ndarray = tx90l.READY,
     ) -> None:
+        self.rest = np.array(rest, dtype=float)
+        """The arm's pose at the decision: every program must start here (rad)."""
         self.contacts = contacts or ContactParams()
         self.model = load_model(self.contacts, physics_dt)
         for i in (1, 2, 3):  # the search has no goalies: park them far below the field
@@ -148,8 +151,8 @@ class RolloutEngine:
 
     def _settle(self) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model, mujoco.MjData(self.model)
-        d.qpos[: tx90l.N_JOINTS] = tx90l.HOME
-        d.ctrl[: tx90l.N_JOINTS] = tx90l.HOME
+        d.qpos[: tx90l.N_JOINTS] = self.rest
+        d.ctrl[: tx90l.N_JOINTS] = self.rest
         a = self.index.ball_qpos
         d.qpos[a : a + 3] = BALL_START
         d.qpos[a + 3 : a + 7] = (1, 0, 0, 0)

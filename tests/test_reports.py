@@ -9,6 +9,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from test_cost import result
 
 from batter.play import main as play_main
 from batter.play_report import prediction_data, timeline_data
@@ -16,7 +17,6 @@ from stroke_search.cli import main as search_main
 from stroke_search.report import crossing_data, film_indices, outcome_counts, table_rows
 from stroke_search.report_cli import main as report_main
 from stroke_search.rollout import SCORED, WIDE
-from test_cost import result
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -31,11 +31,24 @@ def png_size(path):
 def browser_image_sizes(page):
     """Open the page in headless Chromium; return each image's natural size, as loaded."""
     r = subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--user-data-dir={page.parent / '.chromium'}", "--virtual-time-budget=10000",
-         "--dump-dom", page.as_uri()],
-        capture_output=True, text=True, timeout=120,
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={page.parent / '.chromium'}",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     m = re.search(r'data-images="([^"]*)"', r.stdout)
     assert m, f"the page's load handler did not run: {r.stderr[-500:]}"
@@ -53,7 +66,9 @@ def test_crossing_data_keeps_finite_values():
 
 
 def test_table_rows_and_outcomes():
-    rows = table_rows([("a", result([0.6] * 4)), ("b", result([0.0, 1.2], outcomes=[SCORED, WIDE]))], 0.6)
+    rows = table_rows(
+        [("a", result([0.6] * 4)), ("b", result([0.0, 1.2], outcomes=[SCORED, WIDE]))], 0.6
+    )
     assert rows[0].terms["total"] == pytest.approx(0) and rows[0].success_rate == 1
     assert rows[1].success_rate == 0.5 and rows[1].terms["miss"] > 0
     counts = outcome_counts([("b", result([0.0, 1.2], outcomes=[SCORED, WIDE]))])
@@ -70,7 +85,11 @@ def test_film_indices_spread_over_the_stroke():
 def test_timeline_data_spans():
     spans = timeline_data([(0.5, "waiting"), (2.0, "pre_stroke"), (2.4, "stroke")], 3.0)
     assert [(s.state, s.start, s.end) for s in spans] == [
-        ("precycle", 0.0, 0.5), ("waiting", 0.5, 2.0), ("pre_stroke", 2.0, 2.4), ("stroke", 2.4, 3.0)]
+        ("precycle", 0.0, 0.5),
+        ("waiting", 0.5, 2.0),
+        ("pre_stroke", 2.0, 2.4),
+        ("stroke", 2.4, 3.0),
+    ]
 
 
 def test_prediction_data_aligns_horizon():
@@ -87,8 +106,24 @@ def test_prediction_data_aligns_horizon():
 @pytest.fixture(scope="module")
 def search_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("search")
-    assert search_main(["--target", "right", "--trials", "12", "--rollouts", "4", "--batch", "4",
-                        "--out", str(out), "--quiet"]) == 0
+    assert (
+        search_main(
+            [
+                "--target",
+                "right",
+                "--trials",
+                "12",
+                "--rollouts",
+                "4",
+                "--batch",
+                "4",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -96,16 +131,35 @@ def search_run(tmp_path_factory):
 def play_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("play")
     video = out / "game.gif"
-    assert play_main(["--level", "hard", "--seed", "1", "--report", str(out / "report"),
-                      "--video", str(video), "--quiet"]) == 0
+    assert (
+        play_main(
+            [
+                "--level",
+                "hard",
+                "--seed",
+                "1",
+                "--report",
+                str(out / "report"),
+                "--video",
+                str(video),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     return out
 
 
 @pytest.mark.slow
 def test_search_report_pngs(search_run):
     rep = search_run / "report"
-    expected = {"fan.png": (900, 450), "baseline.png": (900, 450), "crossings.png": (1000, 280),
-                "history.png": (600, 350), "importances.png": (600, 350)}
+    expected = {
+        "fan.png": (900, 450),
+        "baseline.png": (900, 450),
+        "crossings.png": (1000, 280),
+        "history.png": (600, 350),
+        "importances.png": (600, 350),
+    }
     for name, size in expected.items():
         assert png_size(rep / name) == size, name
         assert os.path.getsize(rep / name) > 5000
@@ -126,7 +180,10 @@ def test_play_report_and_video(play_run):
 
 @pytest.mark.slow
 def test_batter_report_rebuilds_both(search_run, play_run, capsys):
-    for d, page in ((search_run, search_run / "report" / "index.html"), (play_run / "report", play_run / "report" / "index.html")):
+    for d, page in (
+        (search_run, search_run / "report" / "index.html"),
+        (play_run / "report", play_run / "report" / "index.html"),
+    ):
         page.unlink()
         assert report_main([str(d)]) == 0
         assert page.is_file()
@@ -136,7 +193,10 @@ def test_batter_report_rebuilds_both(search_run, play_run, capsys):
 @pytest.mark.slow
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (CI installs it)")
 def test_reports_in_a_real_browser(search_run, play_run):
-    for page, n in ((search_run / "report" / "index.html", 6), (play_run / "report" / "index.html", 2)):
+    for page, n in (
+        (search_run / "report" / "index.html", 6),
+        (play_run / "report" / "index.html", 2),
+    ):
         sizes = browser_image_sizes(page)
         assert len(sizes) == n
         assert all(w > 0 and h > 0 for w, h in sizes)

@@ -8,13 +8,13 @@ from batter.world.game import Game
 from batter.world.levels import get_level
 from stroke_search.measure import programs
 from stroke_search.noise import get_preset
-from stroke_search.remeasure_hand import hand_specs
-from stroke_search.rollout import SCORED, RolloutEngine
+from stroke_search.remeasure_hand import hand_engine, hand_specs
+from stroke_search.rollout import SCORED
 
 
 @pytest.fixture(scope="module")
 def engine():
-    return RolloutEngine()
+    return hand_engine()
 
 
 def test_known_stroke_is_deterministic(engine):

@@ -47,13 +47,46 @@ def test_same_seed_same_trials_and_resume(tmp_path):
     name = "left-tpe-default-r4-s3"
     assert trial_params(a, name) == trial_params(b, name)
     # --resume continues the same study up to the new trial count.
-    assert main(["--target", "left", "--trials", "12", "--rollouts", "4", "--batch", "4",
-                 "--seed", "3", "--out", str(a), "--resume", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "--target",
+                "left",
+                "--trials",
+                "12",
+                "--rollouts",
+                "4",
+                "--batch",
+                "4",
+                "--seed",
+                "3",
+                "--out",
+                str(a),
+                "--resume",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     resumed = trial_params(a, name)
     assert len(resumed) == 12 and resumed[:8] == trial_params(b, name)
     # Without --resume an existing study is an error, not a silent overwrite.
-    r = subprocess.run([sys.executable, "-m", "stroke_search.cli", "--target", "left", *TINY,
-                        "--seed", "3", "--out", str(a)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stroke_search.cli",
+            "--target",
+            "left",
+            *TINY,
+            "--seed",
+            "3",
+            "--out",
+            str(a),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "--resume" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
@@ -61,8 +94,18 @@ def test_same_seed_same_trials_and_resume(tmp_path):
 def test_sqlite_storage_and_other_samplers(tmp_path):
     url = f"sqlite:///{tmp_path / 's.db'}"
     for sampler in ("random", "cmaes"):
-        cfg = SearchConfig("center", 0.0, trials=6, rollouts=2, sampler=sampler, storage=url,
-                           out=tmp_path / sampler, batch=3, top_k=1, eval_rollouts=2)
+        cfg = SearchConfig(
+            "center",
+            0.0,
+            trials=6,
+            rollouts=2,
+            sampler=sampler,
+            storage=url,
+            out=tmp_path / sampler,
+            batch=3,
+            top_k=1,
+            eval_rollouts=2,
+        )
         r = run_search(cfg)
         assert len(r.study.trials) == 6
     names = optuna.get_all_study_names(url)
@@ -77,17 +120,79 @@ def test_sqlite_storage_and_other_samplers(tmp_path):
         (["--target", "left", "--trials", "0"], "at least 1"),
         (["--target", "left", "--noise", "loud"], "noise preset"),
         (["--target", "left", "--sampler", "grid"], "sampler"),
-        (["--target", "left", "--storage", "postgresql://nobody@127.0.0.1:1/none"], "cannot open storage"),
+        (
+            ["--target", "left", "--storage", "postgresql://nobody@127.0.0.1:1/none"],
+            "cannot open storage",
+        ),
         (["--target", "left", "--storage", "ftp://x"], "not an RDB URL"),
     ],
 )
 def test_bad_input(tmp_path, args, message):
-    r = subprocess.run([sys.executable, "-m", "stroke_search.cli", *args, "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "stroke_search.cli", *args, "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2
-    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert (
+        message in r.stderr
+        and len(r.stderr.strip().splitlines()) == 1
+        and "Traceback" not in r.stderr
+    )
 
 
 def test_targets():
     assert parse_target("left") == ("left", 0.6)
     assert parse_target("-0.35") == ("y-0.35", -0.35)
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_what_is_done(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "stroke_search.cli",
+            "--target",
+            "center",
+            "--trials",
+            "400",
+            "--rollouts",
+            "4",
+            "--batch",
+            "4",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # Wait until some trials are in the journal, then interrupt.
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if (out / "study.journal").exists():
+            try:
+                done = [
+                    t
+                    for _, t, _ in trial_params(out, "center-tpe-default-r4-s0")
+                    if t == "COMPLETE"
+                ]
+            except KeyError:  # the study is not created yet
+                done = []
+            if len(done) >= 8:
+                break
+        time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    _, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and 0 < summary["complete"] < 400
+    assert (out / "strokes" / "search_center.json").is_file()
+    assert "Traceback" not in stderr

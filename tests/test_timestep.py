@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from batter.world import tx90l
 from stroke_search.measure import programs
 from stroke_search.noise import get_preset
 from stroke_search.remeasure_hand import hand_specs
@@ -11,7 +12,7 @@ from stroke_search.rollout import RolloutEngine
 
 def goal_line(dt):
     specs = [s for s in hand_specs() if s.name == "hand_center"]
-    eng = RolloutEngine(physics_dt=dt)
+    eng = RolloutEngine(physics_dt=dt, rest=tx90l.HOME)
     (r,) = eng.run(
         programs(specs), eng.perturbations(1, get_preset("none"), 0), [specs[0].swing_start]
     )

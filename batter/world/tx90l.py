@@ -56,6 +56,11 @@ HOME = np.array([1.0, -0.98, 1.32, math.pi / 2, 0.0, 0.0])
 """The report's rest pose (postrecovery), which is also the centre prestroke (rad)."""
 PRE_RECOVERY = np.array([2.0, -0.98, 0.8, math.pi / 2, 0.0, 0.0])
 """The report's prerecovery pose (rad)."""
+READY = np.array([1.0, -1.1, 1.0, 2.8, -0.8, -1.6])
+"""Rest pose of the searched strokes (rad): the paddle 0.59 m from the resting ball and 4 cm
+above the floor at its lowest, with the wrist already turned (joint 4 at 2.8 rad) the way the
+searched prestroke poses hold it. From HOME, joint 4's 1.2 rad turn alone takes half a second
+(its viscous friction caps it at 2.5 rad/s); from here every prestroke pose is a short move."""
 
 
 def forward_kinematics(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
