@@ -20,6 +20,7 @@ from stroke_search.measure import StrokeSpec, measure
 from stroke_search.noise import PRESETS
 from stroke_search.report import build_search_report
 from stroke_search.search import (
+    RESTS,
     SearchConfig,
     SearchResult,
     parse_target,
@@ -51,6 +52,9 @@ def parser() -> ArgumentParser:
     ap.add_argument("--resume", action="store_true", help="continue the study in the storage")
     ap.add_argument("--out", type=Path, help="run folder (default runs/<target>-<seed>)")
     ap.add_argument("--batch", type=positive_int, default=8, help="trials per batched rollout call")
+    ap.add_argument(
+        "--rest", default="home", help="rest pose of the strokes: home (default) or ready"
+    )
     ap.add_argument("--quiet", action="store_true")
     return ap
 
@@ -66,8 +70,21 @@ def search(argv: list[str] | None) -> int:
     out = a.out or Path("runs") / f"{name}-{a.seed}"
     if out.exists() and not out.is_dir():
         raise BatterError(f"--out {out} exists and is not a directory")
+    if a.rest not in RESTS:
+        raise BatterError(f"unknown rest pose {a.rest!r}; choose one of: {', '.join(RESTS)}")
     cfg = SearchConfig(
-        name, y, a.trials, a.rollouts, a.noise, a.sampler, a.seed, a.storage, a.resume, out, a.batch
+        name,
+        y,
+        a.trials,
+        a.rollouts,
+        a.noise,
+        a.sampler,
+        a.seed,
+        a.storage,
+        a.resume,
+        out,
+        a.batch,
+        rest=a.rest,
     )
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", cfg.to_json())

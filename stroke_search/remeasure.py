@@ -35,16 +35,28 @@ def moved(table: StrokeTable, rest: np.ndarray) -> StrokeSpec:
     return StrokeSpec(table.name, w, f, table.kind, table.target_y)
 
 
-def remeasure(tables: list[StrokeTable], rest: np.ndarray, noise: str, rollouts: int, seed: int) -> list[StrokeTable]:
+def remeasure(
+    tables: list[StrokeTable], rest: np.ndarray, noise: str, rollouts: int, seed: int
+) -> list[StrokeTable]:
     specs = [moved(t, rest) for t in tables]
     new, results = measure(RolloutEngine(rest=rest), specs, noise, rollouts, seed)
     out = []
     for old, t, r in zip(tables, new, results, strict=True):
         cost = stroke_cost(r, t.target_y if t.target_y is not None else 0.0).as_dict()
-        provenance = {**old.provenance, "remeasured": {"rest": [float(v) for v in rest], "seed": seed,
-                                                       "rollouts": rollouts, "noise": noise}}
-        out.append(dataclasses.replace(t, cost={k: v for k, v in cost.items() if np.isfinite(v)},
-                                       provenance=provenance))
+        provenance = {
+            **old.provenance,
+            "remeasured": {
+                "rest": [float(v) for v in rest],
+                "seed": seed,
+                "rollouts": rollouts,
+                "noise": noise,
+            },
+        }
+        out.append(
+            dataclasses.replace(
+                t, cost={k: v for k, v in cost.items() if np.isfinite(v)}, provenance=provenance
+            )
+        )
     return out
 
 
@@ -64,8 +76,10 @@ def main(argv: list[str] | None = None) -> int:
         for t in tables:
             save(t, out / f"{t.name}.json")
             g = t.crossings[-1]
-            print(f"{t.name}: goal y {g.y:+.3f} ± {g.y_std:.3f} m, success {t.success_rate:.2f}, "
-                  f"{t.ball_speed:.2f} m/s, setup {t.setup_time:.2f} s")
+            print(
+                f"{t.name}: goal y {g.y:+.3f} ± {g.y_std:.3f} m, success {t.success_rate:.2f}, "
+                f"{t.ball_speed:.2f} m/s, setup {t.setup_time:.2f} s"
+            )
         return 0
 
     return run("remeasure", body)

@@ -15,14 +15,21 @@ import numpy as np
 import optuna
 from optuna.trial import TrialState
 
-from batter.errors import BatterError
+from batter.errors import BatterError, choose
 from batter.strokes import StrokeTable, save
+from batter.world import tx90l
 from stroke_search.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.cost import CostTerms, CostWeights, stroke_cost
 from stroke_search.measure import StrokeSpec, measure, programs
 from stroke_search.noise import get_preset
 from stroke_search.rollout import RolloutEngine, RolloutResult
 from stroke_search.study import distributions, make_sampler, open_storage, open_study
+
+RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
+"""Rest poses a search can start strokes from. From 'home' (the report's rest pose) the
+approach to each prestroke pose is long, and the search finds faster, tighter strokes than from
+'ready' (where many fast approaches sweep through the ball); a stroke found from 'home' can
+then be re-measured from 'ready' (stroke_search.remeasure) to shorten its setup."""
 
 TARGETS = {"left": 0.6, "center": 0.0, "right": -0.6}
 """Named targets: goal-line y (m). Left is +y (the robot's left looking at the goal); the
@@ -62,6 +69,8 @@ class SearchConfig:
     top_k: int = 5
     eval_rollouts: int = 64
     """Rollouts of the final, independent measurement of the top candidates."""
+    rest: str = "home"
+    """Rest pose the strokes start from and return to: 'home' or 'ready' (see RESTS)."""
 
     @property
     def study_name(self) -> str:
@@ -121,8 +130,9 @@ def run_search(
     storage = open_storage(cfg.storage, cfg.out)
     sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
     study = open_study(cfg.study_name, storage, sampler, cfg.resume)
-    engine = engine or RolloutEngine()
-    builder = CandidateBuilder()
+    rest = RESTS[choose("rest pose", cfg.rest, RESTS)]
+    engine = engine or RolloutEngine(rest=rest)
+    builder = CandidateBuilder(rest)
     perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
     dists = distributions()
     ik_time, ik_solves, feasible = 0.0, 0, 0

@@ -3,8 +3,9 @@
     python -m stroke_search.ship [--trials 500] [--seed 0] [--runs runs/ship]
                                  [--targets left center right ...]
 
-Each target is one ``batter-search`` run folder under ``--runs``; each winner's table is
-copied into the stroke directory under the target's name.
+Each target is one ``batter-search`` run folder under ``--runs`` (strokes searched from the
+report's rest pose); each winner is then re-measured from the READY rest pose, where the robot
+waits, and its table written into the stroke directory.
 """
 
 from __future__ import annotations
@@ -14,11 +15,14 @@ import sys
 from pathlib import Path
 
 from batter.cli import ArgumentParser, non_negative_int, positive_int, run
-from batter.strokes import DEFAULT_DIR, load
+from batter.strokes import DEFAULT_DIR, load, save
+from batter.world import tx90l
 from stroke_search.cli import main as search_main
+from stroke_search.remeasure import remeasure
 from stroke_search.search import parse_target
 
 SHIPPED_TARGETS = ("left", "center", "right", "0.8", "0.35", "-0.35", "-0.8")
+"""Targets of the shipped strokes: the three named ones, and four more that open more holes."""
 
 
 def ship(argv: list[str] | None) -> int:
@@ -50,12 +54,15 @@ def ship(argv: list[str] | None) -> int:
         if code != 0:
             print(f"search for {target} failed ({code})", file=sys.stderr)
             return code
-        table = out / "strokes" / f"search_{name}.json"
-        winner = load(table)
-        shutil.copy(table, a.strokes / table.name)
+        # Searched from the report's rest pose, played from READY: re-measure from there.
+        (winner,) = remeasure(
+            [load(out / "strokes" / f"search_{name}.json")], tx90l.READY, "default", 64, a.seed + 1
+        )
+        save(winner, a.strokes / f"{winner.name}.json")
+        g = winner.crossings[-1]
         print(
-            f"installed {winner.name}: goal line y {winner.crossings[-1].y:+.3f} ± "
-            f"{winner.crossings[-1].y_std:.3f} m, {winner.ball_speed:.2f} m/s",
+            f"installed {winner.name}: goal line y {g.y:+.3f} ± {g.y_std:.3f} m, "
+            f"{winner.ball_speed:.2f} m/s, setup {winner.setup_time:.2f} s",
             flush=True,
         )
     return 0

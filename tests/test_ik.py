@@ -95,7 +95,7 @@ def test_feasible_candidate_meets_the_ball(ik):
     from stroke_search.candidates import BALL_REST, CONTACT_GAP
 
     assert np.linalg.norm(face - BALL_REST) == pytest.approx(0.075 + CONTACT_GAP)
-    assert c.spec.waypoints["postrecovery"] == pytest.approx(list(tx90l.HOME))
+    assert c.spec.waypoints["postrecovery"] == pytest.approx(list(tx90l.READY))
     assert set(RANGES) <= set(p.as_dict())
 
 
