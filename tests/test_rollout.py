@@ -79,3 +79,20 @@ def test_rollout_matches_play(engine):
     # Not bit-identical (play's solver warm start and chunking differ), but the same path.
     assert xs[k, 2] == pytest.approx(r.cross_y[0, 0], abs=0.02)
     assert xs[k, 0] == pytest.approx(r.cross_t[0, 0], abs=0.05)
+
+
+def test_every_shipped_stroke_hits_and_scores_in_the_nominal_world():
+    """Contact holds at stroke speeds (up to 4 m/s, 8 mm a step): no stroke passes through."""
+    from batter.strokes import load_dir
+    from stroke_search.measure import StrokeSpec
+
+    tables = load_dir()
+    eng = RolloutEngine(rest=tables[0].pose("postrecovery"))
+    specs = [StrokeSpec(t.name, t.waypoints, t.frames, t.kind, t.target_y) for t in tables]
+    res = eng.run(programs(specs), eng.perturbations(1, get_preset("none"), 0), [s.swing_start for s in specs])
+    for t, r in zip(tables, res, strict=True):
+        assert np.isfinite(r.contact_t[0]) and not r.early_contact[0], t.name
+        assert r.outcome[0] == SCORED, t.name
+        # The table's figures are the measured ones: nominal within a few spreads of the mean.
+        g = t.crossings[-1]
+        assert abs(r.cross_y[0, 3] - g.y) < 4 * g.y_std + 0.02, t.name
