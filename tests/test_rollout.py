@@ -9,7 +9,7 @@ from batter.world.levels import get_level
 from stroke_search.measure import programs
 from stroke_search.noise import get_preset
 from stroke_search.remeasure_hand import hand_engine, hand_specs
-from stroke_search.rollout import SCORED
+from stroke_search.rollout import SCORED, RolloutEngine
 
 
 @pytest.fixture(scope="module")
