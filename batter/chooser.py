@@ -6,7 +6,7 @@ includes the stroke's setup), and how far the ball's path clears it.
 
 Under the final rules goalies chase: while a goalie is 0 to 1.5 m ahead of the ball in x it
 moves toward the ball's line at up to the level's chase speed, and otherwise its offset decays
-to zero at the same rate. The chooser models that rate-limited offset over the stroke's
+to zero at the same rate. The chooser steps that rate-limited offset through the stroke's
 timeline (when the ball enters each goalie's zone, from its table), starting from the offset
 observed now.
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from batter.strokes import StrokeTable
 from batter.world.goalies import CHASE_RANGE, HALF_WIDTH
-from batter.world.model import BALL_RADIUS, GOALIE_SIZE, GOALIE_X
+from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_SIZE, GOALIE_X
 
 SineModel = Callable[[int, np.ndarray], np.ndarray]
 """(goalie index 0..2, times (s)) -> predicted corner y without chase (m)."""
@@ -99,23 +99,34 @@ class Chooser:
     def chase_offsets(self, t: float, sine: SineModel, offset_now: np.ndarray) -> np.ndarray:
         """Each goalie's chase offset (m) when the ball reaches its line, (strokes, 3).
 
-        Until the ball is 1.5 m short of a goalie's x the offset decays toward zero at the
-        chase speed; while the ball is in that zone the offset moves at the chase speed
-        toward the ball's line. Over the zone, short against a goalie's period, the
-        wanted offset changes little, so the rate limit can be applied once over the
-        whole zone instead of step by step.
+        The world's rule, step by step at the control rate: until the ball is 1.5 m short of a
+        goalie's x the offset decays toward zero at the chase speed; while the ball is in that
+        zone the offset moves at the chase speed toward the ball's line minus the goalie's sine.
+        The decay before the first zone is applied in one go; the zones are stepped through,
+        all strokes and goalies at once.
         """
         o0 = np.asarray(offset_now, dtype=float)
-        start = np.maximum(self.zone_start, 0.0)
-        decayed = np.sign(o0) * np.maximum(np.abs(o0) - self.chase_speed * start, 0.0)
+        ns = len(self.strokes)
         if self.chase_speed <= 0:
-            return np.broadcast_to(decayed, self.t_cross.shape).copy()
-        duration = np.maximum(self.t_cross - start, 0.0)
-        mid = t + start + duration / 2
-        sine_mid = np.column_stack([sine(i, mid[:, i]) for i in range(3)])
-        want = self.line_y - self.anchor - sine_mid
-        reach = self.chase_speed * duration
-        return decayed + np.clip(want - decayed, -reach, reach)
+            return np.broadcast_to(o0, (ns, 3)).copy()
+        dt = CONTROL_DT
+        cap = self.chase_speed * dt
+        first = max(float(self.zone_start.min()), 0.0)
+        k0 = int(np.floor(first / dt))
+        k1 = int(np.ceil(float(self.t_cross.max()) / dt))
+        rel = dt * np.arange(k0, k1 + 1)
+        decayed = np.sign(o0) * np.maximum(np.abs(o0) - self.chase_speed * rel[0], 0.0)
+        offset = np.broadcast_to(decayed, (ns, 3)).copy()
+        at_cross = offset.copy()
+        sine_k = np.column_stack([sine(i, t + rel) for i in range(3)])  # (K, 3)
+        line = self.line_y - self.anchor
+        for k in range(len(rel)):
+            before = rel[k] < self.t_cross
+            chasing = (rel[k] >= self.zone_start) & before
+            want = np.where(chasing, line - sine_k[k], 0.0)
+            offset += np.minimum(np.maximum(want - offset, -cap), cap)
+            at_cross = np.where(before, offset, at_cross)
+        return at_cross
 
     def choose(self, t: float, sine: SineModel, offset_now: np.ndarray) -> Shot | None:
         """The stroke with the largest least clearance, if that clears ``threshold``."""

@@ -80,4 +80,6 @@ def test_chase_model_matches_the_world_rule():
         g.update_chase(t, CONTROL_DT, np.array([x, line, 0.075]), np.array([speed, 0.0, 0.0]))
         for i, gx in enumerate((2.0, 2.5, 3.0)):
             if abs(t - (t0 + (gx - 2.0) / speed)) < CONTROL_DT / 2:
-                assert g.offset[i] == pytest.approx(predicted[i], abs=0.03)
+                # Within two control steps of chase: the zone's edges fall between steps.
+                step = level.chase_speed * CONTROL_DT
+                assert g.offset[i] == pytest.approx(predicted[i], abs=2 * step + 1e-9)

@@ -125,3 +125,18 @@ def test_transitions_are_recorded_in_time_order():
         "recover",
         "waiting",
     ]
+
+
+def test_a_short_game_end_to_end_scores():
+    """The robot with the shipped strokes, in the real world, for the first 15 s of a hard game."""
+    from batter.strokes import load_dir
+    from batter.world.game import Game
+
+    level = get_level("hard")
+    r = Robot(load_dir(), level)
+    g = Game(level, r, seed=5)
+    for _ in range(int(15 / CONTROL_DT)):
+        g.step()
+    assert g.referee.goals >= 1
+    assert g.referee.penalties.total == 0
+    assert r.shots and all(s.shot.clearance > r.config.threshold for s in r.shots)

@@ -23,5 +23,9 @@ def test_readme_opens_with_play_then_test_and_ci_runs_the_test_command():
     play, test = blocks[0], blocks[1]
     assert "batter-play --level hard" in play and "pip install" in play
     assert "pytest" in test and ".[test]" in test
-    ci = [ln for ln in (ROOT / ".ci" / "run").read_text().splitlines() if ln and not ln.startswith("#")]
+    ci = [
+        ln
+        for ln in (ROOT / ".ci" / "run").read_text().splitlines()
+        if ln and not ln.startswith("#")
+    ]
     assert test in ci

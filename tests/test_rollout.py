@@ -89,7 +89,9 @@ def test_every_shipped_stroke_hits_and_scores_in_the_nominal_world():
     tables = load_dir()
     eng = RolloutEngine(rest=tables[0].pose("postrecovery"))
     specs = [StrokeSpec(t.name, t.waypoints, t.frames, t.kind, t.target_y) for t in tables]
-    res = eng.run(programs(specs), eng.perturbations(1, get_preset("none"), 0), [s.swing_start for s in specs])
+    res = eng.run(
+        programs(specs), eng.perturbations(1, get_preset("none"), 0), [s.swing_start for s in specs]
+    )
     for t, r in zip(tables, res, strict=True):
         assert np.isfinite(r.contact_t[0]) and not r.early_contact[0], t.name
         assert r.outcome[0] == SCORED, t.name
