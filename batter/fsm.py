@@ -49,8 +49,9 @@ class RobotConfig:
     """Spreads of the stroke tables counted into a clearance (1)."""
     settle_limit: int = 15
     """Control steps to wait for the prestroke pose to settle before giving up the shot."""
-    outlier_m: float = 0.06
-    """A residual this large means a goalie still carries a chase offset (m)."""
+    offset_floor: float = 0.03
+    """A median residual from a goalie's fit above this means it still carries a chase
+    offset (m); below it, the residual is blob noise (up to a pixel, 1.7 to 2.8 cm)."""
     chase_zone_x: float = 0.3
     """While the ball is beyond this x (m) a goalie may chase, so goalie samples are kept out of
     the sine fits: the first goalie line is 2.0 m, and chasing starts 1.5 m short of it."""
@@ -92,7 +93,6 @@ class Robot:
         self._state = "precycle"
         self.substate = 0
         self._started = False
-        self._resume = "precycle"
         self._shot: Shot | None = None
         self._pending: list[Segment] = []
         self._settle = 0
@@ -181,7 +181,7 @@ class Robot:
             equivalent = obs.t - table.setup_time
             again = next(
                 s
-                for s in self.chooser.evaluate(equivalent, self._sine, self._offsets(obs.t))
+                for s in self.chooser.evaluate(equivalent, self.sine_model, self._offsets())
                 if s.stroke == table.name
             )
             if again.clearance <= self.config.threshold or self._settle > self.config.settle_limit:
@@ -259,22 +259,20 @@ class Robot:
 
     def sine_model(self, i: int, times: np.ndarray) -> np.ndarray:
         """Goalie i's predicted corner y (m) at ``times`` (s), without chase; NaN before a fit."""
-        return self._sine(i, times)
-
-    def _sine(self, i: int, times: np.ndarray) -> np.ndarray:
         name = f"goalie{i + 1}"
         fit = self.predictor.fit(name)
         if fit is None:
             return np.full(len(times), np.nan)
         return np.asarray(fit(times))
 
-    def _offsets(self, t: float) -> np.ndarray:
+    def _offsets(self) -> np.ndarray:
+        """Each goalie's chase offset now (m): the median of its last residuals, if clearly one."""
         out = np.zeros(3)
         for i in range(3):
             r = self._residuals[i]
             if len(r) >= 3:
                 m = float(np.median(r))
-                out[i] = m if abs(m) > self.config.outlier_m / 2 else 0.0
+                out[i] = m if abs(m) > self.config.offset_floor else 0.0
         return out
 
     def _choose(self, t: float) -> Shot | None:
@@ -285,4 +283,4 @@ class Robot:
             times, _ = self.predictor.history(f"goalie{i + 1}")
             if times[-1] - times[0] < self.config.trust_fraction * fit.period:
                 return None  # too little of a period seen to extrapolate seconds ahead
-        return self.chooser.choose(t, self._sine, self._offsets(t))
+        return self.chooser.choose(t, self.sine_model, self._offsets())
