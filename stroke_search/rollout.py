@@ -36,7 +36,8 @@ from batter.world.model import (
     SCENE_XML,
     SCORING_BOX,
     SceneIndex,
-    load_model,
+    compile_spec,
+    scene_spec,
     servo_ctrl,
 )
 from stroke_search.noise import NoisePreset, Perturbation, apply, draw
@@ -58,6 +59,8 @@ PATH_EVERY = 5
 
 # Outcome codes of a rollout.
 SCORED, WIDE, POST, SHORT, FELL_OFF, NO_CONTACT = range(6)
+ARM_SENSORS = ("ball_robot", "robot_floor")
+"""The contact sensors the arm's part of a rollout keeps, in sensordata order."""
 OUTCOME_NAMES = ("scored", "wide", "post", "short", "fell_off", "no_contact")
 
 
@@ -99,7 +102,30 @@ def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIn
     return np.repeat(ctrl, n_substeps, axis=0)
 
 
+def _arm_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
+    """The scene for the arm's part of a rollout: arm, ball and floor only.
+
+    While the ball is within the arm's reach (1.6 m of the shoulder, so x < 0.7 m) neither goal
+    nor goalies can touch it, so they, their pairs and their sensors go. What remains steps
+    bit for bit as in the whole scene (a test), about a tenth faster.
+    """
+    spec = scene_spec()
+    keep_pairs = {"ball_floor", "ball_bat", *(f"ball_link{i}" for i in range(1, 6))}
+    for p in list(spec.pairs):
+        if p.name not in keep_pairs:
+            spec.delete(p)
+    for s in list(spec.sensors):
+        if s.name not in ARM_SENSORS:
+            spec.delete(s)
+    for i in (1, 2, 3):
+        spec.delete(spec.body(f"goalie{i}"))
+    for g in ("post_left", "post_right", "crossbar"):
+        spec.delete(spec.geom(g))
+    return compile_spec(spec, contacts, physics_dt)
+
+
 def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
+    """The scene for the rest of a rollout: the ball, the floor and the goal."""
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     for a in list(spec.actuators):
         spec.delete(a)
@@ -112,10 +138,7 @@ def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjMod
     spec.delete(spec.body("link0"))
     for i in (1, 2, 3):
         spec.delete(spec.body(f"goalie{i}"))
-    model = spec.compile()
-    model.opt.timestep = physics_dt
-    apply_contacts(model, contacts)
-    return model
+    return compile_spec(spec, contacts, physics_dt)
 
 
 class RolloutEngine:
@@ -132,9 +155,7 @@ class RolloutEngine:
         self.rest = np.array(rest, dtype=float)
         """The arm's pose at the decision: every program must start here (rad)."""
         self.contacts = contacts or ContactParams()
-        self.model = load_model(self.contacts, physics_dt)
-        for i in (1, 2, 3):  # the search has no goalies: park them far below the field
-            self.model.body_pos[self.model.body(f"goalie{i}").id] = (0.0, 10.0 * i, -20.0)
+        self.model = _arm_model(self.contacts, physics_dt)
         self.index = SceneIndex(self.model)
         self.ball_model = _ball_only_model(self.contacts, physics_dt)
         self.n_substeps = round(CONTROL_DT / physics_dt)
@@ -256,7 +277,7 @@ class RolloutEngine:
         self.steps += out.shape[0] * n
         rows = np.arange(len(ctrl))
         state = out[rows, start - 1]
-        touched = sens[:, :, 0] > 0
+        touched = sens[:, :, ARM_SENSORS.index("ball_robot")] > 0
         early = np.array([touched[i, : start[i]].any() for i in rows])
         return state, early
 
@@ -380,12 +401,12 @@ class _Tracker:
         self, rows: np.ndarray, t0: np.ndarray, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
     ) -> None:
         """Arm samples of a chunk; row k's first sample is physics step t0[k] + 1."""
-        touch = sens[:, :, 0] > 0
+        touch = sens[:, :, ARM_SENSORS.index("ball_robot")] > 0
         for k, r in enumerate(rows):
             hits = np.flatnonzero(touch[k])
             if hits.size and np.isnan(self.contact_t[r]):
                 self.contact_t[r] = (t0[k] + hits[0] + 1) * self.dt
-        self.floor[rows] += (sens[:, :, 7:11] > 0).any(axis=-1).sum(axis=1) * self.dt
+        self.floor[rows] += (sens[:, :, ARM_SENSORS.index("robot_floor")] > 0).sum(axis=1) * self.dt
         outside = ((q < self._lo) | (q > self._hi)).any(axis=-1)
         self.limit[rows] += outside.sum(axis=1) * self.dt
         self.fast[rows] += (np.abs(qd) > self._vmax).any(axis=-1).sum(axis=1) * self.dt

@@ -9,7 +9,7 @@ from batter.world.levels import get_level
 from stroke_search.measure import programs
 from stroke_search.noise import get_preset
 from stroke_search.remeasure_hand import hand_engine, hand_specs
-from stroke_search.rollout import SCORED, RolloutEngine
+from stroke_search.rollout import SCORED, RolloutEngine, setpoints_to_ctrl
 
 
 @pytest.fixture(scope="module")
@@ -98,3 +98,22 @@ def test_every_shipped_stroke_hits_and_scores_in_the_nominal_world():
         # The table's figures are the measured ones: nominal within a few spreads of the mean.
         g = t.crossings[-1]
         assert abs(r.cross_y[0, 3] - g.y) < 4 * g.y_std + 0.02, t.name
+
+
+def test_arm_model_steps_like_the_whole_scene():
+    """The search's stripped arm model is the whole scene, bit for bit, near the robot."""
+    import mujoco
+    import mujoco.rollout
+
+    from batter.world.model import load_model
+
+    eng = hand_engine()
+    spec = next(s for s in hand_specs() if s.name == "hand_center")
+    # 1.2 s: setup, swing and hit (contact at 0.74 s), the ball still far short of the goalies.
+    ctrl = setpoints_to_ctrl(programs([spec])[0], eng.n_substeps, eng.index)[None, :600]
+    full = load_model()
+    for i in (1, 2, 3):  # goalies out of the way, as the search has none
+        full.body_pos[full.body(f"goalie{i}").id] = (0.0, 10.0 * i, -20.0)
+    a, _ = mujoco.rollout.rollout(eng.model, [mujoco.MjData(eng.model)], eng.snapshot[None], ctrl)
+    b, _ = mujoco.rollout.rollout(full, [mujoco.MjData(full)], eng.snapshot[None], ctrl)
+    assert np.array_equal(a, b)

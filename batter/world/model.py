@@ -42,10 +42,27 @@ FLOOR_HALF = (4.0, 2.0)
 """Floor block half extents in x and y (m)."""
 
 
-def load_model(
-    contacts: ContactParams | None = None, physics_dt: float = PHYSICS_DT
+def scene_spec() -> mujoco.MjSpec:
+    """The scene as an editable spec, with the servo's gravity compensation set.
+
+    Gravity compensation runs through the actuators, so it counts against the torque limits.
+    It is set here, not in arm.xml, because Pinocchio's MJCF reader knows no gravcomp; and it
+    must be set before compiling, or MuJoCo skips the gravcomp pass altogether.
+    """
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    for j in range(tx90l.N_JOINTS):
+        spec.body(f"link{j + 1}").gravcomp = 1.0
+        joint = spec.joint(f"j{j + 1}")
+        joint.actgravcomp = True
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.actfrcrange = [-tx90l.MAX_TORQUE[j], tx90l.MAX_TORQUE[j]]
+    return spec
+
+
+def compile_spec(
+    spec: mujoco.MjSpec, contacts: ContactParams | None = None, physics_dt: float = PHYSICS_DT
 ) -> mujoco.MjModel:
-    """Compile the scene with ``contacts`` and the servo's gravity compensation.
+    """Compile ``spec`` with ``contacts`` written into its ball pairs and the given timestep.
 
     ``physics_dt`` must divide the 0.02 s control period into a whole number of steps.
     """
@@ -54,20 +71,17 @@ def load_model(
         raise BatterError(
             f"physics_dt {physics_dt} s must divide the {CONTROL_DT} s control period"
         )
-    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
-    # Gravity compensation runs through the actuators, so it counts against the torque limits.
-    # It is set here, not in arm.xml, because Pinocchio's MJCF reader knows no gravcomp; and it
-    # must be set before compiling, or MuJoCo skips the gravcomp pass altogether.
-    for j in range(tx90l.N_JOINTS):
-        spec.body(f"link{j + 1}").gravcomp = 1.0
-        joint = spec.joint(f"j{j + 1}")
-        joint.actgravcomp = True
-        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.actfrcrange = [-tx90l.MAX_TORQUE[j], tx90l.MAX_TORQUE[j]]
     model = spec.compile()
     model.opt.timestep = physics_dt
     apply_contacts(model, contacts or ContactParams())
     return model
+
+
+def load_model(
+    contacts: ContactParams | None = None, physics_dt: float = PHYSICS_DT
+) -> mujoco.MjModel:
+    """The whole scene, compiled."""
+    return compile_spec(scene_spec(), contacts, physics_dt)
 
 
 @dataclass(frozen=True)
