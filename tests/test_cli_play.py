@@ -1,6 +1,7 @@
 """batter-play: the whole game from the command line, its trace and its errors."""
 
 import csv
+import os
 import subprocess
 import sys
 
@@ -59,3 +60,18 @@ def test_trace_and_score_line(tmp_path, capsys):
     states = {r[COLUMNS.index("state")] for r in rows[1:]}
     assert "waiting" in states
     assert not list(tmp_path.glob(".*.tmp"))  # nothing half-written left behind
+
+
+def test_viewer_without_a_display_is_one_line():
+    r = subprocess.run(
+        [sys.executable, "-m", "batter.play", "--level", "easy", "--viewer"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={
+            k: v
+            for k, v in __import__("os").environ.items()
+            if k not in ("DISPLAY", "WAYLAND_DISPLAY")
+        },
+    )
+    assert r.returncode == 2 and "display" in r.stderr and len(r.stderr.strip().splitlines()) == 1
