@@ -1,7 +1,6 @@
 """batter-play: the whole game from the command line, its trace and its errors."""
 
 import csv
-import os
 import subprocess
 import sys
 
