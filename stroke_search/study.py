@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import optuna
@@ -54,11 +55,18 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
         return optuna.storages.JournalStorage(backend)
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
         raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
-    try:
-        return optuna.storages.RDBStorage(url, heartbeat_interval=None)
-    except Exception as e:  # sqlalchemy raises many kinds; all mean the same to a user
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise BatterError(f"cannot open storage {url}: {first}") from None
+    last: Exception | None = None
+    for attempt in range(3):
+        try:
+            return optuna.storages.RDBStorage(url, heartbeat_interval=None)
+        except Exception as e:  # sqlalchemy raises many kinds; all mean the same to a user
+            last = e
+            # Workers started together race to create the schema; the loser finds it made.
+            if "UNIQUE constraint" not in str(e) and "already exists" not in str(e):
+                break
+            time.sleep(0.2 * (attempt + 1))
+    first = str(last).strip().splitlines()[0] if last and str(last).strip() else type(last).__name__
+    raise BatterError(f"cannot open storage {url}: {first}")
 
 
 def open_study(

@@ -196,3 +196,43 @@ def test_ctrl_c_keeps_what_is_done(tmp_path):
     assert summary["interrupted"] is True and 0 < summary["complete"] < 400
     assert (out / "strokes" / "search_center.json").is_file()
     assert "Traceback" not in stderr
+
+
+@pytest.mark.slow
+def test_two_workers_share_one_study(tmp_path):
+    """Two processes on one RDB storage work on one study together."""
+    url = f"sqlite:///{tmp_path / 'shared.db'}"
+    args = [
+        sys.executable,
+        "-m",
+        "stroke_search.cli",
+        "--target",
+        "center",
+        "--trials",
+        "16",
+        "--rollouts",
+        "2",
+        "--batch",
+        "4",
+        "--storage",
+        url,
+        "--resume",
+        "--quiet",
+    ]
+    procs = [
+        subprocess.Popen(
+            [*args, "--out", str(tmp_path / f"w{k}")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for k in range(2)
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+    study = optuna.load_study(study_name="center-tpe-default-r2-s0", storage=url)
+    # Each worker asks at most one batch past the shared count it last saw.
+    assert 16 <= len(study.trials) <= 16 + 4
+    numbers = sorted(t.number for t in study.trials)
+    assert numbers == list(range(len(numbers)))
