@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from batter.world.model import BALL_START, FLOOR_HALF, GOAL_LINE_X, GOALIE_X
-from stroke_search.rollout import LINES_X, RolloutResult
+from stroke_search.rollout import RolloutResult
 
 FIG_DPI = 100
 FAN_SIZE = (9.0, 4.5)
@@ -69,6 +69,3 @@ def draw_fan(data: FanData, path: Path, title: str = "") -> Path:
     fig.savefig(path)
     plt.close(fig)
     return path
-
-
-__all__ = ["LINES_X", "FanData", "draw_fan", "fan_data"]

@@ -20,7 +20,6 @@ import optuna
 
 from batter.errors import BatterError
 from batter.htmlpage import write_page
-from batter.strokes import StrokeTable, load
 from stroke_search.artifacts import FILM, RESULTS, load_film, load_results
 from stroke_search.cost import stroke_cost
 from stroke_search.figures import FIG_DPI, draw_fan, fan_data
@@ -268,32 +267,3 @@ def _load_study(run_dir: Path, cfg: dict[str, object], name: str) -> optuna.Stud
         return optuna.load_study(study_name=name, storage=storage)
     except KeyError:
         return None
-
-
-def shipped_rows(tables: list[StrokeTable]) -> list[dict[str, object]]:
-    """Summary rows of stroke tables, for the shipped strokes' report."""
-    rows = []
-    for t in tables:
-        g = t.crossings[-1]
-        rows.append(
-            {
-                "name": t.name,
-                "kind": t.kind,
-                "goal_y": g.y,
-                "goal_std": g.y_std,
-                "success": t.success_rate,
-                "speed": t.ball_speed,
-                "noise": t.noise,
-            }
-        )
-    return rows
-
-
-__all__ = [
-    "build_search_report",
-    "crossing_data",
-    "film_indices",
-    "load",
-    "outcome_counts",
-    "table_rows",
-]

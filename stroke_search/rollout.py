@@ -17,6 +17,7 @@ rollouts that have finished.
 
 from __future__ import annotations
 
+import copy
 import os
 from dataclasses import dataclass
 
@@ -363,8 +364,7 @@ class RolloutEngine:
 
 
 def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
-
+    """An independent copy of a compiled model (MjModel's copy duplicates its arrays)."""
     return copy.copy(model)
 
 

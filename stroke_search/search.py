@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -246,15 +247,9 @@ def _measure_top(
         t = tables[i]
         name = f"search_{cfg.target}" if rank == 0 else f"search_{cfg.target}_{rank + 1}"
         extra = {"trial": done[i].number, "params": params_of(done[i]).as_dict()}
+        provenance = {**t.provenance, **extra}
         ranked.append(
-            StrokeTable(
-                **{
-                    **t.__dict__,
-                    "name": name,
-                    "cost": _clean(costs[i]),
-                    "provenance": {**t.provenance, **extra},
-                }
-            )
+            dataclasses.replace(t, name=name, cost=_clean(costs[i]), provenance=provenance)
         )
     return ranked, [results[i] for i in order], [params_of(done[i]) for i in order]
 

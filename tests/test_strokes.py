@@ -65,3 +65,17 @@ def test_not_json(tmp_path):
         load(p)
     with pytest.raises(BatterError, match="no stroke tables"):
         load_dir(tmp_path / "empty" if (tmp_path / "empty").mkdir() is None else tmp_path)
+
+
+def test_remeasure_moves_a_table_to_another_rest(tmp_path):
+    from stroke_search.remeasure import remeasure
+
+    hand = load(HAND_DIR / "hand_center.json")
+    (moved,) = remeasure([hand], tx90l.READY, "low", 4, 0)
+    assert moved.pose("postrecovery") == pytest.approx(tx90l.READY)
+    assert moved.pose("prestroke") == pytest.approx(hand.pose("prestroke"))  # the swing is kept
+    assert moved.frames["stroke"] == hand.frames["stroke"]
+    assert moved.rollouts == 4 and moved.noise == "low"
+    assert moved.provenance["remeasured"]["rest"] == pytest.approx(list(tx90l.READY))
+    save(moved, tmp_path / "m.json")
+    assert load(tmp_path / "m.json") == moved
