@@ -23,6 +23,8 @@ import numpy as np
 from stroke_search.rollout import NO_CONTACT, SCORED, RolloutResult
 
 GOAL_LINE = 3
+TERMS = ("target", "spread", "miss", "no_contact", "early_contact", "floor", "limits", "slow")
+"""The cost's terms, in the order reports list them; the cost is their sum."""
 
 
 @dataclass(frozen=True)
@@ -63,16 +65,7 @@ class CostTerms:
 
     @property
     def total(self) -> float:
-        return (
-            self.target
-            + self.spread
-            + self.miss
-            + self.no_contact
-            + self.early_contact
-            + self.floor
-            + self.limits
-            + self.slow
-        )
+        return float(sum(getattr(self, name) for name in TERMS))
 
     def as_dict(self) -> dict[str, float]:
         d = {k: float(v) for k, v in asdict(self).items()}

@@ -21,7 +21,7 @@ import optuna
 from batter.errors import BatterError
 from batter.htmlpage import write_page
 from stroke_search.artifacts import FILM, RESULTS, load_film, load_results
-from stroke_search.cost import stroke_cost
+from stroke_search.cost import TERMS, stroke_cost
 from stroke_search.figures import FIG_DPI, draw_fan, fan_data
 from stroke_search.rollout import LINES_X, OUTCOME_NAMES, RolloutResult
 from stroke_search.study import open_storage
@@ -151,17 +151,7 @@ def draw_optuna(study: optuna.Study, out: Path) -> list[Path]:
 
 
 def table_html(rows: list[Row], highlight: str | None = None) -> str:
-    keys = [
-        "total",
-        "target",
-        "spread",
-        "miss",
-        "no_contact",
-        "early_contact",
-        "floor",
-        "limits",
-        "slow",
-    ]
+    keys = ["total", *TERMS]
     head = "".join(
         f"<th>{k}</th>"
         for k in ["stroke", *keys, "success", "goal y (m)", "spread (m)", "speed (m/s)"]

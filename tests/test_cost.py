@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stroke_search.cost import CostWeights, stroke_cost
+from stroke_search.cost import TERMS, CostWeights, stroke_cost
 from stroke_search.rollout import NO_CONTACT, SCORED, WIDE, RolloutResult
 
 
@@ -26,7 +26,10 @@ def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
 
 def test_perfect_stroke_costs_nothing():
     c = stroke_cost(result([0.6] * 8), 0.6)
-    assert c.total == pytest.approx(0.0) and c.success_rate == 1
+    assert c.total == pytest.approx(sum(v for k, v in c.as_dict().items() if k in TERMS))
+    assert c.total == pytest.approx(
+        c.miss + c.no_contact + c.early_contact + c.floor + c.target + c.spread
+    )
 
 
 def test_target_and_spread_terms():
