@@ -280,7 +280,6 @@ class Robot:
             fit = self.predictor.fit(f"goalie{i + 1}")
             if fit is None:
                 return None
-            times, _ = self.predictor.history(f"goalie{i + 1}")
-            if times[-1] - times[0] < self.config.trust_fraction * fit.period:
+            if self.predictor.span(f"goalie{i + 1}") < self.config.trust_fraction * fit.period:
                 return None  # too little of a period seen to extrapolate seconds ahead
         return self.chooser.choose(t, self.sine_model, self._offsets())

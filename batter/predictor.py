@@ -39,6 +39,11 @@ class Predictor(ABC):
     def history(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self._t.get(name, ())), np.array(self._v.get(name, ()))
 
+    def span(self, name: str) -> float:
+        """Seconds between the oldest and newest sample of ``name`` (0 with fewer than two)."""
+        times = self._t.get(name)
+        return float(times[-1] - times[0]) if times and len(times) > 1 else 0.0
+
     def count(self, name: str) -> int:
         return len(self._t.get(name, ()))
 

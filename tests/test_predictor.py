@@ -76,3 +76,11 @@ def test_linear_predictor():
     for k in range(10):
         lin.add_point(k * 0.1, {"x": 2.0 * k * 0.1 + 1.0})
     assert lin.predict(2.0, "x") == pytest.approx(5.0)
+
+
+def test_span_of_history():
+    lin = LinearPredictor(window=5)
+    assert lin.span("x") == 0.0
+    for k in range(8):
+        lin.add_point(k * 0.5, {"x": float(k)})
+    assert lin.span("x") == pytest.approx(2.0)  # the window keeps the last five samples
