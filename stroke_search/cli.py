@@ -13,7 +13,7 @@ from pathlib import Path
 import optuna
 
 from batter.cli import ArgumentParser, non_negative_int, positive_int, run
-from batter.errors import BatterError
+from batter.errors import BatterError, choose
 from stroke_search.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
 from stroke_search.figures import draw_fan, fan_data
 from stroke_search.measure import StrokeSpec, measure
@@ -63,15 +63,13 @@ def search(argv: list[str] | None) -> int:
     a = parser().parse_args(argv)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     name, y = parse_target(a.target)
-    if a.noise not in PRESETS:
-        raise BatterError(f"unknown noise preset {a.noise!r}; choose one of: {', '.join(PRESETS)}")
-    if a.sampler not in SAMPLERS:
-        raise BatterError(f"unknown sampler {a.sampler!r}; choose one of: {', '.join(SAMPLERS)}")
+    # Checked before the run folder is made, with the same messages the library gives.
+    choose("noise preset", a.noise, PRESETS)
+    choose("sampler", a.sampler, SAMPLERS)
+    choose("rest pose", a.rest, RESTS)
     out = a.out or Path("runs") / f"{name}-{a.seed}"
     if out.exists() and not out.is_dir():
         raise BatterError(f"--out {out} exists and is not a directory")
-    if a.rest not in RESTS:
-        raise BatterError(f"unknown rest pose {a.rest!r}; choose one of: {', '.join(RESTS)}")
     cfg = SearchConfig(
         name,
         y,

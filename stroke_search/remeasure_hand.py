@@ -8,11 +8,9 @@ from the original's figures.
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
-from batter.errors import BatterError
+from batter.cli import ArgumentParser, non_negative_int, positive_int, run
 from batter.strokes import DEFAULT_DIR, save
 from batter.world import tx90l
 from stroke_search.hand_tuned import FRAMES, HAND_TUNED, hand_waypoints
@@ -35,33 +33,26 @@ def hand_specs() -> list[StrokeSpec]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=HAND_DIR)
-    ap.add_argument("--rollouts", type=int, default=64)
-    ap.add_argument("--noise", default="default")
-    ap.add_argument("--seed", type=int, default=0)
-    a = ap.parse_args(argv)
-    try:
-        tables, _ = measure(
-            hand_engine(),
-            hand_specs(),
-            a.noise,
-            a.rollouts,
-            a.seed,
-            provenance={"source": "hand-tuned strokes of the report, re-measured"},
-        )
-    except BatterError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    for t in tables:
-        save(t, a.out / f"{t.name}.json")
-        c = t.crossings
-        print(
-            f"{t.name}: y at x=2.0/2.5/3.0/3.25 = "
-            + " ".join(f"{x.y:+.3f}±{x.y_std:.3f}" for x in c)
-            + f"; t = {' '.join(f'{x.t:.3f}' for x in c)} s; success {t.success_rate:.2f}"
-        )
-    return 0
+    def body() -> int:
+        ap = ArgumentParser(prog="remeasure_hand", description=__doc__.splitlines()[0])
+        ap.add_argument("--out", type=Path, default=HAND_DIR)
+        ap.add_argument("--rollouts", type=positive_int, default=64)
+        ap.add_argument("--noise", default="default")
+        ap.add_argument("--seed", type=non_negative_int, default=0)
+        a = ap.parse_args(argv)
+        source: dict[str, object] = {"source": "hand-tuned strokes of the report, re-measured"}
+        tables, _ = measure(hand_engine(), hand_specs(), a.noise, a.rollouts, a.seed, source)
+        for t in tables:
+            save(t, a.out / f"{t.name}.json")
+            c = t.crossings
+            print(
+                f"{t.name}: y at x=2.0/2.5/3.0/3.25 = "
+                + " ".join(f"{x.y:+.3f}±{x.y_std:.3f}" for x in c)
+                + f"; t = {' '.join(f'{x.t:.3f}' for x in c)} s; success {t.success_rate:.2f}"
+            )
+        return 0
+
+    return run("remeasure_hand", body)
 
 
 if __name__ == "__main__":
