@@ -53,6 +53,10 @@ def robot():
     return Robot([flat(0.0)], get_level("hard", "report"), RobotConfig(threshold=0.05))
 
 
+CYCLE = ["waiting", "pre_stroke", "stroke", "pre_recover", "recover", "waiting"]
+"""One shot's states, from waiting back to waiting."""
+
+
 def runs(states):
     out = []
     for s in states:
@@ -66,15 +70,7 @@ def test_full_cycle_when_the_path_is_open():
     r = robot()
     states = FakeWorld(far).run(r, 400)
     order = [s for s, _ in runs(states)]
-    assert order[:7] == [
-        "precycle",
-        "waiting",
-        "pre_stroke",
-        "stroke",
-        "pre_recover",
-        "recover",
-        "waiting",
-    ]
+    assert order[:7] == ["precycle", *CYCLE]
     lengths = dict((s, n) for s, n in runs(states)[:6])
     table = r.strokes[0]
     assert lengths["stroke"] == table.frames["stroke"]
@@ -117,14 +113,7 @@ def test_transitions_are_recorded_in_time_order():
     times = [t for t, _ in r.transitions]
     assert times == sorted(times)
     assert r.transitions[0][1] == "waiting" and r.transitions[0][0] > 0
-    assert [s for _, s in r.transitions][:6] == [
-        "waiting",
-        "pre_stroke",
-        "stroke",
-        "pre_recover",
-        "recover",
-        "waiting",
-    ]
+    assert [s for _, s in r.transitions][:6] == CYCLE
 
 
 def test_a_short_game_end_to_end_scores():

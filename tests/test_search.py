@@ -14,6 +14,11 @@ from stroke_search.search import SearchConfig, parse_target, run_search
 TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4"]
 
 
+def search_cmd(*args):
+    """The batter-search command line, run as a module of this interpreter."""
+    return [sys.executable, "-m", "stroke_search.cli", *args]
+
+
 def trial_params(out, name):
     storage = optuna.storages.JournalStorage(
         optuna.storages.journal.JournalFileBackend(str(out / "study.journal"))
@@ -72,18 +77,7 @@ def test_same_seed_same_trials_and_resume(tmp_path):
     assert len(resumed) == 12 and resumed[:8] == trial_params(b, name)
     # Without --resume an existing study is an error, not a silent overwrite.
     r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "stroke_search.cli",
-            "--target",
-            "left",
-            *TINY,
-            "--seed",
-            "3",
-            "--out",
-            str(a),
-        ],
+        search_cmd("--target", "left", *TINY, "--seed", "3", "--out", str(a)),
         capture_output=True,
         text=True,
     )
@@ -129,7 +123,7 @@ def test_sqlite_storage_and_other_samplers(tmp_path):
 )
 def test_bad_input(tmp_path, args, message):
     r = subprocess.run(
-        [sys.executable, "-m", "stroke_search.cli", *args, "--out", str(tmp_path / "o")],
+        search_cmd(*args, "--out", str(tmp_path / "o")),
         capture_output=True,
         text=True,
         timeout=120,
@@ -154,10 +148,7 @@ def test_ctrl_c_keeps_what_is_done(tmp_path):
 
     out = tmp_path / "run"
     p = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "stroke_search.cli",
+        search_cmd(
             "--target",
             "center",
             "--trials",
@@ -169,7 +160,7 @@ def test_ctrl_c_keeps_what_is_done(tmp_path):
             "--out",
             str(out),
             "--quiet",
-        ],
+        ),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -202,10 +193,7 @@ def test_ctrl_c_keeps_what_is_done(tmp_path):
 def test_two_workers_share_one_study(tmp_path):
     """Two processes on one RDB storage work on one study together."""
     url = f"sqlite:///{tmp_path / 'shared.db'}"
-    args = [
-        sys.executable,
-        "-m",
-        "stroke_search.cli",
+    args = search_cmd(
         "--target",
         "center",
         "--trials",
@@ -218,7 +206,7 @@ def test_two_workers_share_one_study(tmp_path):
         url,
         "--resume",
         "--quiet",
-    ]
+    )
     procs = [
         subprocess.Popen(
             [*args, "--out", str(tmp_path / f"w{k}")],
