@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Callable
 from typing import NoReturn
@@ -35,6 +36,25 @@ def positive_int(text: str) -> int:
     if v == 0:
         raise argparse.ArgumentTypeError("must be at least 1")
     return v
+
+
+def finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+    return v
+
+
+def pixel_pair(text: str) -> tuple[float, float]:
+    """``PX`` or ``PX,PY``: one value applies to x only."""
+    parts = text.split(",")
+    if len(parts) > 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not PX or PX,PY")
+    vals = [finite_float(p) for p in parts]
+    return (vals[0], vals[1] if len(vals) == 2 else 0.0)
 
 
 def run(prog: str, body: Callable[[], int]) -> int:

@@ -1,22 +1,26 @@
 """``batter-play``: play one whole game of Event C headless, and print how each ball went.
 
 batter-play --level hard [--seed N] [--rules final|report] [--trace FILE.csv]
-            [--omniscient] [--strokes DIR] [--viewer]
+            [--omniscient] [--strokes DIR] [--viewer] [--report DIR] [--video FILE]
+            [--challenge none|camera|encoders|ground|all] [--camera-bias PX[,PY]]
+            [--camera-tails PX] [--encoder-offset RAD] [--ground-tilt DEG] [--ground-bumps M]
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from batter.cli import ArgumentParser, non_negative_int, run
+from batter.cli import ArgumentParser, finite_float, non_negative_int, pixel_pair, run
 from batter.errors import BatterError
 from batter.fsm import Robot
 from batter.strokes import DEFAULT_DIR, load_dir
 from batter.trace import TraceWriter, check_writable
+from batter.world.challenges import CHALLENGES, Challenge, get_challenge
 from batter.world.game import Game, GameResult, StepRecord
 from batter.world.levels import LEVEL_NAMES, RULES, get_level
 
@@ -43,7 +47,33 @@ def parser() -> ArgumentParser:
     ap.add_argument("--report", type=Path, help="write a play report (HTML + PNG) into this folder")
     ap.add_argument("--video", type=Path, help="render the game offscreen into this .gif or .mp4")
     ap.add_argument("--quiet", action="store_true", help="print only the final score line")
+    g = ap.add_argument_group(
+        "challenges", "the report's real-world challenges; the options override --challenge"
+    )
+    g.add_argument(
+        "--challenge", default="none", help=f"one of {', '.join(CHALLENGES)} (default none)"
+    )
+    g.add_argument("--camera-bias", type=pixel_pair, metavar="PX[,PY]", help="camera bias (px)")
+    g.add_argument(
+        "--camera-tails", type=finite_float, metavar="PX", help="heavy-tailed edge noise scale (px)"
+    )
+    g.add_argument(
+        "--encoder-offset", type=finite_float, metavar="RAD", help="encoder offsets up to (rad)"
+    )
+    g.add_argument("--ground-tilt", type=finite_float, metavar="DEG", help="ground slope (deg)")
+    g.add_argument("--ground-bumps", type=finite_float, metavar="M", help="bump height up to (m)")
     return ap
+
+
+def challenge_of(a: argparse.Namespace) -> Challenge:
+    """The named challenge with the command line's overrides."""
+    return get_challenge(a.challenge).with_overrides(
+        camera_bias_px=a.camera_bias,
+        camera_tail_px=a.camera_tails,
+        encoder_offset=a.encoder_offset,
+        ground_tilt_deg=a.ground_tilt,
+        ground_bump_height=a.ground_bumps,
+    )
 
 
 def format_score(score: float) -> str:
@@ -53,6 +83,7 @@ def format_score(score: float) -> str:
 def play(argv: list[str] | None = None) -> int:
     a = parser().parse_args(argv)
     level = get_level(a.level, a.rules)
+    challenge = challenge_of(a)
     if a.trace is not None:
         check_writable(a.trace)
     if a.video is not None:
@@ -63,7 +94,7 @@ def play(argv: list[str] | None = None) -> int:
         raise BatterError(f"--report {a.report} exists and is not a directory")
     tables = load_dir(a.strokes)
     robot = Robot(tables, level)
-    game = Game(level, robot, seed=a.seed, omniscient=a.omniscient)
+    game = Game(level, robot, seed=a.seed, omniscient=a.omniscient, challenge=challenge)
     hooks: list[Callable[[StepRecord], None]] = []
     recorder = None
     if a.report is not None:
@@ -102,7 +133,8 @@ def play(argv: list[str] | None = None) -> int:
 
     if not a.quiet:
         print(
-            f"level {level.name}, rules {level.rules}, seed {a.seed}, strokes: "
+            f"level {level.name}, rules {level.rules}, seed {a.seed}, "
+            f"challenge {challenge.name}, strokes: "
             + ", ".join(t.name for t in tables)
         )
 

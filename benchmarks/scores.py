@@ -1,9 +1,12 @@
-"""The README's score table: whole games over seeds, for each level and rule set.
+"""The README's score tables: whole games over seeds, per level, rule set and challenge.
 
     python benchmarks/scores.py [--strokes DIR] [--seeds 0:20] [--levels easy,medium,hard]
-                                [--rules final,report]
+                                [--rules final,report] [--challenges none,camera,...]
+                                [--jobs N]
 
-Each game is exactly what ``batter-play --level L --rules R --seed S --strokes DIR`` plays.
+Each game is exactly what ``batter-play --level L --rules R --seed S --strokes DIR
+--challenge C`` plays. ``--strokes`` may name one directory per challenge as
+``C=DIR,C=DIR``; challenges not named use the first plain directory (default ``strokes/``).
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
@@ -18,8 +22,20 @@ import numpy as np
 
 from batter.fsm import Robot
 from batter.strokes import DEFAULT_DIR, load_dir
+from batter.world.challenges import get_challenge
 from batter.world.game import Game
 from batter.world.levels import get_level
+
+
+def one_game(job: tuple[str, str, str, str, int]) -> tuple[float, float, list[str]]:
+    strokes, rules, level_name, challenge, seed = job
+    level = get_level(level_name, rules)
+    r = Game(level, Robot(load_dir(strokes), level), seed=seed, challenge=get_challenge(challenge)).run()
+    return (
+        r.score,
+        r.penalties.total,
+        [b.outcome.value + (f" by {b.goalie}" if b.goalie else "") for b in r.balls],
+    )
 
 
 def main() -> int:
@@ -28,27 +44,37 @@ def main() -> int:
     ap.add_argument("--seeds", default="0:20", help="start:stop")
     ap.add_argument("--levels", default="easy,medium,hard")
     ap.add_argument("--rules", default="final,report")
+    ap.add_argument("--challenges", default="none")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     a = ap.parse_args()
     lo, hi = (int(v) for v in a.seeds.split(":"))
-    tables = load_dir(a.strokes)
-    print("| rules | level | mean | min | penalties | outcomes |")
-    print("| --- | --- | --- | --- | --- | --- |")
-    for rules in a.rules.split(","):
-        for name in a.levels.split(","):
-            level = get_level(name, rules)
-            scores, penalties, outcomes = [], 0.0, {}
-            for seed in range(lo, hi):
-                r = Game(level, Robot(tables, level), seed=seed).run()
-                scores.append(r.score)
-                penalties += r.penalties.total
-                for b in r.balls:
-                    key = b.outcome.value + (f" by {b.goalie}" if b.goalie else "")
-                    outcomes[key] = outcomes.get(key, 0) + 1
-            text = ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items()))
-            print(
-                f"| {rules} | {name} | {np.mean(scores):.1f} | {min(scores):.0f} | {penalties:.2f} | {text} |",
-                flush=True,
-            )
+    default_dir, per = str(DEFAULT_DIR), {}
+    for item in a.strokes.split(","):
+        if "=" in item:
+            k, v = item.split("=", 1)
+            per[k] = v
+        else:
+            default_dir = item
+    print("| challenge | strokes | rules | level | mean | min | penalties | outcomes |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    with ProcessPoolExecutor(a.jobs) as pool:
+        for challenge in a.challenges.split(","):
+            strokes = per.get(challenge, default_dir)
+            for rules in a.rules.split(","):
+                for name in a.levels.split(","):
+                    jobs = [(strokes, rules, name, challenge, s) for s in range(lo, hi)]
+                    games = list(pool.map(one_game, jobs))
+                    scores = [g[0] for g in games]
+                    outcomes: dict[str, int] = {}
+                    for g in games:
+                        for o in g[2]:
+                            outcomes[o] = outcomes.get(o, 0) + 1
+                    text = ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items()))
+                    print(
+                        f"| {challenge} | {strokes} | {rules} | {name} | {np.mean(scores):.1f} "
+                        f"| {min(scores):.0f} | {sum(g[1] for g in games):.2f} | {text} |",
+                        flush=True,
+                    )
     return 0
 
 

@@ -20,6 +20,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from batter.world.challenges import CameraNoise
+
 CAMERA_POS = np.array([-1.5, -0.5, 0.25])
 """Camera focal point in the world (m)."""
 WIDTH, HEIGHT = 320, 240
@@ -73,11 +75,14 @@ def detect(
     extents: np.ndarray,
     colours: tuple[tuple[float, float, float], ...],
     rng: np.random.Generator,
+    extra: CameraNoise | None = None,
+    extra_rng: np.random.Generator | None = None,
 ) -> tuple[Blob, ...]:
     """Blobs of objects with world ``origins`` (n x 3) and camera-axis ``extents`` (n x 2).
 
     ``extents`` are the objects' bounding-box sizes along camera x and y (m). Noise comes
-    from ``rng``, four draws per object in view, in object order.
+    from ``rng``, four draws per object in view, in object order. ``extra`` adds a challenge's
+    bias and heavy tails on top, the tails drawn from ``extra_rng`` (four per object in view).
     """
     cam = origins - CAMERA_POS
     x, y, z = -cam[:, 1], -cam[:, 2], cam[:, 0]
@@ -90,6 +95,13 @@ def detect(
     hw = scale * extents[seen, 0] * 0.5
     hh = scale * extents[seen, 1] * 0.5
     noise = rng.uniform(-PIXEL_ERROR, PIXEL_ERROR, size=(seen.size, 4))
+    if extra is not None and extra.active:
+        bx, by = extra.bias_px
+        noise = noise + np.array([bx, by, bx, by])
+        if extra.tail_px > 0:
+            if extra_rng is None:
+                raise ValueError("heavy-tailed camera noise needs its own generator")
+            noise = noise + extra.tail_px * extra_rng.standard_t(extra.tail_df, size=noise.shape)
     # int() truncates toward zero, as the original's int() does.
     xmin = np.maximum(np.trunc(xim - hw + noise[:, 0]), 0)
     ymin = np.maximum(np.trunc(yim - hh + noise[:, 1]), 0)

@@ -121,7 +121,7 @@ def damping_for_restitution(restitution: float, stiffness: float) -> float:
 def _pair_surface(name: str, params: ContactParams) -> tuple[Surface, float]:
     """Which surface and margin a ball pair gets, by the name of its other geom."""
     other = name.removeprefix("ball_")
-    if other == "floor":
+    if other == "floor" or other.startswith("bump"):
         return params.floor, params.ball_margin
     if other.startswith("goalie"):
         return params.goalie, 2 * params.ball_margin

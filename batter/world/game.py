@@ -17,7 +17,9 @@ import numpy as np
 
 from batter.control import Controller, Observation
 from batter.world import tx90l
+from batter.world import terrain as ground
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, Omniscient, detect
+from batter.world.challenges import Challenge
 from batter.world.contacts import ContactParams
 from batter.world.goalies import GoalieMotion
 from batter.world.levels import Level
@@ -29,7 +31,8 @@ from batter.world.model import (
     GOALIE_Z,
     PHYSICS_DT,
     SceneIndex,
-    load_model,
+    compile_spec,
+    scene_spec,
     servo_ctrl,
 )
 from batter.world.referee import BallResult, Penalties, Referee
@@ -96,12 +99,22 @@ class Game:
         omniscient: bool = False,
         contacts: ContactParams | None = None,
         physics_dt: float = PHYSICS_DT,
+        challenge: Challenge | None = None,
     ) -> None:
         self.level = level
         self.controller = controller
         self.seed = seed
         self.omniscient = omniscient
-        self.model = load_model(contacts, physics_dt)
+        self.challenge = challenge or Challenge()
+        self.draw = self.challenge.draw(seed)
+        spec = scene_spec()
+        if self.draw.terrain.bumps:
+            ground.add_bumps(spec)
+        self.model = compile_spec(spec, contacts, physics_dt)
+        ground.write(self.model, self.draw.terrain)
+        self._tilted = self.draw.terrain.tilt_deg > 0
+        self._offpad_gravity = self.draw.terrain.gravity
+        self._level_gravity = self.model.opt.gravity.copy()
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex(self.model)
         self.n_substeps = round(CONTROL_DT / physics_dt)
@@ -131,6 +144,7 @@ class Game:
         self.data.qpos[: tx90l.N_JOINTS] = q
         self.data.qvel[: tx90l.N_JOINTS] = 0.0
         self.data.ctrl[: tx90l.N_JOINTS] = q
+        # (The true pose; the servo that starts from the sensed one drives it there too.)
 
     def _spawn_ball(self, where: np.ndarray = BALL_START) -> None:
         a, v = self._ball_adr, self._ball_vadr
@@ -161,10 +175,18 @@ class Game:
         origins[0] = ball
         origins[1:, 1] = corners
         first = 0 if self.referee.ball_in_play else 1
-        blobs = detect(origins[first:], _EXTENTS[first:], _COLOURS[first:], self.rng)
+        blobs = detect(
+            origins[first:],
+            _EXTENTS[first:],
+            _COLOURS[first:],
+            self.rng,
+            self.draw.camera,
+            self.draw.camera_rng,
+        )
         omni = Omniscient(ball, self.ball_vel, corners) if self.omniscient else None
         n = tx90l.N_JOINTS
-        return Observation(self.t, d.qpos[:n].copy(), d.qvel[:n].copy(), blobs, omni)
+        q = d.qpos[:n] + self.draw.encoder_offsets  # what the encoders report
+        return Observation(self.t, q, d.qvel[:n].copy(), blobs, omni)
 
     # --- the loop --------------------------------------------------------------------------
 
@@ -177,7 +199,10 @@ class Game:
         spent = time.perf_counter() - t0
         self._compute.append(spent)
         ref.compute_time(self.t, spent)
-        d.ctrl[: tx90l.N_JOINTS] = servo_ctrl(self.index, setpoint.q, setpoint.qd)
+        # The servo drives the sensed joint to the setpoint, so the true one ends offset.
+        d.ctrl[: tx90l.N_JOINTS] = (
+            servo_ctrl(self.index, setpoint.q, setpoint.qd) - self.draw.encoder_offsets
+        )
 
         h = m.opt.timestep
         n = tx90l.N_JOINTS
@@ -188,8 +213,12 @@ class Game:
         goalie_touch = 0
         goal_touch = False
         mocap_y = d.mocap_pos[:, 1]  # a view; goalie i is mocap body i - 1 (checked at load)
+        a = self._ball_adr
         for k in range(ns):
             mocap_y[:] = goalie_y[k]
+            if self._tilted:
+                pad = ground.on_pad(d.qpos[a : a + 2])
+                m.opt.gravity[:] = self._level_gravity if pad else self._offpad_gravity
             mujoco.mj_step(m, d)
             sd = d.sensordata
             if sd.any():  # rare: only while something touches the ball, or the robot errs

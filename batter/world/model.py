@@ -126,7 +126,7 @@ class SceneIndex:
             name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
             if m.geom_bodyid[g] in arm_bodies:
                 role[g] = 1
-            elif name == "floor":
+            elif name == "floor" or name.startswith("bump"):
                 role[g] = 2
             elif name.startswith("post") or name == "crossbar":
                 role[g] = 3

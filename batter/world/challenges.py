@@ -1,0 +1,149 @@
+"""The real-world challenges the report names (its section 5), as parameters of a game.
+
+* **camera**: blob noise that is not zero-mean (a bias in pixels, as from a camera whose
+  principal point is off) and has heavier tails than the original's uniform +-0.5 px
+  (Student-t noise added to every blob edge);
+* **encoders**: joint encoders with constant offsets, so the sensed configuration is the true
+  one plus an offset and the servo, driving the sensed joint to its setpoint, leaves the true
+  joint off by as much;
+* **ground**: a floor with a slope and bumps (``terrain``).
+
+A ``Challenge`` holds magnitudes; a game draws its own offsets and terrain from its seed
+(``draw``), from generators of their own, so switching a challenge on changes nothing else
+about a seed's game (goalie phases, the original camera noise).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from batter.errors import BatterError, choose
+from batter.world import tx90l
+from batter.world.terrain import MAX_BUMP_HEIGHT, MAX_TILT_DEG, Terrain
+
+MAX_BIAS_PX = 20.0
+MAX_TAIL_PX = 10.0
+MAX_ENCODER_OFFSET = 0.1
+"""Largest encoder offset (rad) a game accepts: 5.7 degrees is a broken robot, not a challenge."""
+
+
+@dataclass(frozen=True)
+class CameraNoise:
+    """What the camera adds to each blob edge beyond the original uniform +-0.5 px."""
+
+    bias_px: tuple[float, float] = (0.0, 0.0)
+    """Constant offset of image x and y (px)."""
+    tail_px: float = 0.0
+    """Scale of the Student-t noise on each edge (px); 0 for none."""
+    tail_df: float = 2.0
+    """Degrees of freedom of that noise: 2 has a finite mean and an infinite variance."""
+
+    @property
+    def active(self) -> bool:
+        return self.bias_px != (0.0, 0.0) or self.tail_px > 0
+
+
+@dataclass(frozen=True)
+class Challenge:
+    """Magnitudes of the challenges; all zero is the original game."""
+
+    name: str = "none"
+    camera_bias_px: tuple[float, float] = (0.0, 0.0)
+    """Camera bias in image x and y (px)."""
+    camera_tail_px: float = 0.0
+    """Scale of heavy-tailed (Student-t, 2 dof) edge noise (px)."""
+    encoder_offset: float = 0.0
+    """Half-width of each joint's uniform encoder offset (rad)."""
+    ground_tilt_deg: float = 0.0
+    """Slope of the ground off the ball's pad, in a random direction (deg)."""
+    ground_bump_height: float = 0.0
+    """Largest bump height (m)."""
+
+    def __post_init__(self) -> None:
+        def check(what: str, v: float, hi: float, unit: str) -> None:
+            if not (math.isfinite(v) and abs(v) <= hi):
+                raise BatterError(f"{what} {v} {unit} must be within +-{hi} {unit}")
+
+        for b in self.camera_bias_px:
+            check("camera bias", b, MAX_BIAS_PX, "px")
+        check("camera tail scale", self.camera_tail_px, MAX_TAIL_PX, "px")
+        check("encoder offset", self.encoder_offset, MAX_ENCODER_OFFSET, "rad")
+        check("ground tilt", self.ground_tilt_deg, MAX_TILT_DEG, "deg")
+        check("bump height", self.ground_bump_height, MAX_BUMP_HEIGHT, "m")
+        for what, v in (
+            ("camera tail scale", self.camera_tail_px),
+            ("encoder offset", self.encoder_offset),
+            ("ground tilt", self.ground_tilt_deg),
+            ("bump height", self.ground_bump_height),
+        ):
+            if v < 0:
+                raise BatterError(f"{what} {v} must not be negative")
+
+    @property
+    def camera(self) -> CameraNoise:
+        return CameraNoise(self.camera_bias_px, self.camera_tail_px)
+
+    @property
+    def has_ground(self) -> bool:
+        return self.ground_tilt_deg > 0 or self.ground_bump_height > 0
+
+    def with_overrides(self, **values: object) -> Challenge:
+        """A copy with the given fields replaced (None leaves a field as it is)."""
+        changes = {k: v for k, v in values.items() if v is not None}
+        if not changes:
+            return self
+        return dataclasses.replace(self, name=f"{self.name}+custom", **changes)  # type: ignore[arg-type]
+
+    def draw(self, seed: int) -> Draw:
+        """This challenge's draws for the game with ``seed``."""
+        enc_rng = np.random.default_rng([seed, 0xE4C])
+        ground_rng = np.random.default_rng([seed, 0x6D])
+        offsets = self.encoder_offset * enc_rng.uniform(-1.0, 1.0, tx90l.N_JOINTS)
+        terrain = (
+            Terrain.draw(self.ground_tilt_deg, self.ground_bump_height, ground_rng)
+            if self.has_ground
+            else Terrain()
+        )
+        return Draw(offsets, terrain, self.camera, np.random.default_rng([seed, 0xCA3]))
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One game's challenge: what it drew from its seed."""
+
+    encoder_offsets: np.ndarray
+    """Per joint: sensed minus true angle (rad)."""
+    terrain: Terrain
+    camera: CameraNoise
+    camera_rng: np.random.Generator
+    """Generator of the heavy-tailed camera noise (its own, so the original draws stay)."""
+
+
+CHALLENGES = {
+    c.name: c
+    for c in (
+        Challenge("none"),
+        Challenge("camera", camera_bias_px=(1.5, 1.0), camera_tail_px=0.3),
+        Challenge("encoders", encoder_offset=0.01),
+        Challenge("ground", ground_tilt_deg=0.3, ground_bump_height=0.01),
+        Challenge(
+            "all",
+            camera_bias_px=(1.5, 1.0),
+            camera_tail_px=0.3,
+            encoder_offset=0.01,
+            ground_tilt_deg=0.3,
+            ground_bump_height=0.01,
+        ),
+    )
+}
+"""Named challenges. Magnitudes: a 1.5 px bias moves a goalie's estimate by 3 to 4 cm; 10 mrad
+of encoder offset turns the paddle's face by up to 0.6 degrees per joint; a 0.3 degree slope
+drifts a ball about 4 cm sideways over its 2 s to the goal; 1 cm bumps deflect it by several."""
+
+
+def get_challenge(name: str) -> Challenge:
+    return CHALLENGES[choose("challenge", name, CHALLENGES)]
