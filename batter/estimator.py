@@ -8,7 +8,14 @@ by -0.5 px; we add it back.
 
 Ball: assumed on the floor (z = its radius plus the contact margin) while at rest, so its depth
 follows from the blob's row. "Ready" means at rest at its start: the estimate is within a few
-centimetres of the start and the blob has not moved for ``ready_frames`` steps.
+centimetres of the start and the blob has stayed put for ``ready_frames`` steps, where "put"
+is robust: most of those frames within ``still_px`` of their median, so that one outlying
+frame of a heavy-tailed camera does not make a resting ball look as if it moved.
+
+Calibration: the game always sets the ball down at a known spot, so each frame of a resting
+ball there shows where the camera's image is off. The median of those residuals (px) is the
+camera's bias, and it is taken out of every blob. A camera without bias yields a calibration of
+zero within a few hundredths of a pixel, so the original game is unchanged.
 """
 
 from __future__ import annotations
@@ -17,6 +24,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import trim_mean
 
 from batter.world.camera import (
     BALL_COLOUR,
@@ -32,6 +40,8 @@ from batter.world.model import BALL_START, GOALIE_X
 
 TRUNCATION_BIAS = 0.5
 """Mean shift of a blob centre caused by truncating noisy edges (px)."""
+CALIBRATION_TRIM = 0.2
+"""Fraction of calibration residuals cut from each end before averaging (1)."""
 BALL_REST_Z = 0.0775
 """Height of a resting ball's centre: radius plus the ball's contact margin (m)."""
 
@@ -54,56 +64,94 @@ class Estimate:
         return self.goalie_y + HALF_WIDTH
 
 
-def goalie_y(blob: Blob, x_g: float) -> float:
-    """Eq. (3) with the truncation bias removed: the corner y (m) of a goalie at x = x_g."""
-    x_c = blob.x + TRUNCATION_BIAS
+def goalie_y(blob: Blob, x_g: float, bias: tuple[float, float] = (0.0, 0.0)) -> float:
+    """Eq. (3) with the truncation bias and a camera ``bias`` (px) removed: the corner y (m)
+    of a goalie at x = x_g."""
+    x_c = blob.x + TRUNCATION_BIAS - bias[0]
     return float(CAMERA_POS[1] + ((x_g - CAMERA_POS[0]) / FOCAL) * (WIDTH / 2 - x_c))
 
 
-def ball_position(blob: Blob, z: float = BALL_REST_Z) -> np.ndarray | None:
+def ball_position(
+    blob: Blob, z: float = BALL_REST_Z, bias: tuple[float, float] = (0.0, 0.0)
+) -> np.ndarray | None:
     """Ball centre (m) from its blob, if it is at height ``z``; None if the row is unusable."""
-    row = blob.y + TRUNCATION_BIAS - HEIGHT / 2
+    row = blob.y + TRUNCATION_BIAS - bias[1] - HEIGHT / 2
     if row <= 1.0:  # at or above the horizon of the camera: no depth from the row
         return None
     depth = FOCAL * (CAMERA_POS[2] - z) / row
-    col = blob.x + TRUNCATION_BIAS - WIDTH / 2
+    col = blob.x + TRUNCATION_BIAS - bias[0] - WIDTH / 2
     return np.array([CAMERA_POS[0] + depth, CAMERA_POS[1] - depth * col / FOCAL, z])
+
+
+def rest_pixel() -> np.ndarray:
+    """Where the centre of a ball resting at its start projects (px, x and y)."""
+    d = np.array([BALL_START[0], BALL_START[1], BALL_REST_Z]) - CAMERA_POS
+    return np.array([FOCAL * -d[1] / d[0] + WIDTH / 2, FOCAL * -d[2] / d[0] + HEIGHT / 2])
 
 
 class StateEstimator:
     """Turns each step's blobs into an Estimate. Survives missing blobs."""
 
     def __init__(
-        self, ready_frames: int = 10, ready_radius: float = 0.03, still_px: float = 2.0
+        self,
+        ready_frames: int = 10,
+        ready_radius: float = 0.03,
+        still_px: float = 2.0,
+        still_fraction: float = 0.8,
+        calibrate_px: float = 6.0,
+        calibration_samples: int = 500,
     ) -> None:
         self.ready_frames = ready_frames
         self.ready_radius = ready_radius
         """How far from the start a ready ball may be (m)."""
         self.still_px = still_px
-        """How far its blob centre may wander over ready_frames steps (px)."""
+        """How far its blob centre may stray from the window's median (px)."""
+        self.still_fraction = still_fraction
+        """Fraction of the window's frames that must stay within still_px (1)."""
+        self.calibrate_px = calibrate_px
+        """A resting ball's blob this close to where the start projects (px) calibrates."""
         self._history: deque[tuple[float, float]] = deque(maxlen=ready_frames)
+        self._residuals: deque[tuple[float, float]] = deque(maxlen=calibration_samples)
+        self.bias = (0.0, 0.0)
+        """Camera bias (px, image x and y) estimated so far, taken out of every blob."""
+        self._rest_px = rest_pixel()
 
     def update(self, t: float, blobs: tuple[Blob, ...]) -> Estimate:
-        ys = np.full(3, np.nan)
-        ball_blob = None
-        for b in blobs:
-            if b.colour == BALL_COLOUR:
-                ball_blob = b
-            else:
-                for i, c in enumerate(GOALIE_COLOURS):
-                    if b.colour == c:
-                        ys[i] = goalie_y(b, GOALIE_X[i])
-        ball = ball_position(ball_blob) if ball_blob is not None else None
+        ball_blob = next((b for b in blobs if b.colour == BALL_COLOUR), None)
+        still = False
         if ball_blob is None:
             self._history.clear()
         else:
             self._history.append((ball_blob.x, ball_blob.y))
-        return Estimate(t, ys, ball, self._ready(ball))
+            still = self._still()
+            if still:
+                self._calibrate(ball_blob)
+        ys = np.full(3, np.nan)
+        for b in blobs:
+            for i, c in enumerate(GOALIE_COLOURS):
+                if b.colour == c:
+                    ys[i] = goalie_y(b, GOALIE_X[i], self.bias)
+        ball = ball_position(ball_blob, bias=self.bias) if ball_blob is not None else None
+        return Estimate(t, ys, ball, still and self._at_start(ball))
 
-    def _ready(self, ball: np.ndarray | None) -> bool:
-        if ball is None or len(self._history) < self.ready_frames:
-            return False
-        if np.hypot(*(ball[:2] - BALL_START[:2])) > self.ready_radius:
+    def _still(self) -> bool:
+        if len(self._history) < self.ready_frames:
             return False
         h = np.array(self._history)
-        return bool(np.all(np.ptp(h, axis=0) <= self.still_px))
+        near = np.all(np.abs(h - np.median(h, axis=0)) <= self.still_px, axis=1)
+        return bool(near.mean() >= self.still_fraction)
+
+    def _calibrate(self, blob: Blob) -> None:
+        r = np.array([blob.x, blob.y]) + TRUNCATION_BIAS - self._rest_px
+        if np.hypot(*r) > self.calibrate_px:
+            return  # resting, but not at the start (a short ball); it says nothing of the camera
+        self._residuals.append((float(r[0]), float(r[1])))
+        # A trimmed mean: the median of half-pixel steps would be off by up to a quarter pixel,
+        # the plain mean would follow the heavy tails.
+        est = trim_mean(np.array(self._residuals), CALIBRATION_TRIM, axis=0)
+        self.bias = (float(est[0]), float(est[1]))
+
+    def _at_start(self, ball: np.ndarray | None) -> bool:
+        return ball is not None and bool(
+            np.hypot(*(ball[:2] - BALL_START[:2])) <= self.ready_radius
+        )

@@ -9,11 +9,13 @@ A sin(B t + C) + D with scipy's ``curve_fit``, warm-started from its cache.
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from abc import ABC, abstractmethod
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
@@ -103,8 +105,13 @@ class SinePredictor(Predictor):
     * First guesses come from the history itself: the FFT peak (refined by a parabola through
       the peak bins) gives B, the spread gives A and D, the peak bin's phase gives C.
     * Each later fit starts from the cached solution, so it converges in a few iterations.
-    * ``maxfev`` bounds each fit's work. When a fit fails or fits worse than the cached one
-      would, the cache stays: a failed fit never loses the last good prediction.
+    * ``maxfev`` bounds each fit's work, and ``deadline`` its wall time: a fit still running
+      after that many seconds is abandoned. When a fit fails, overruns, or fits worse than the
+      cached one would, the cache stays: a failed fit never loses the last good prediction,
+      and never holds up the 50 Hz loop.
+    * Outliers (a heavy-tailed camera) are trimmed: samples more than ``outlier_k`` robust
+      standard deviations off the first fit are dropped and the fit is redone once. Bounded
+      noise, like the original camera's, never trips it, so such fits are unchanged.
     * Until ``min_span`` seconds of history exist, it predicts with a line.
     """
 
@@ -115,8 +122,15 @@ class SinePredictor(Predictor):
         refit_every: float = 0.2,
         maxfev: int = 200,
         period_bounds: tuple[float, float] = (1.0, 30.0),
+        deadline: float = 0.008,
+        outlier_k: float = 4.0,
     ) -> None:
         super().__init__(window)
+        self.deadline = deadline
+        """Wall time a fit may take before it is abandoned (s)."""
+        self.outlier_k = outlier_k
+        self.overruns = 0
+        """Fits abandoned at the deadline (for diagnostics)."""
         self.min_span = min_span
         self.refit_every = refit_every
         self.maxfev = maxfev
@@ -147,8 +161,13 @@ class SinePredictor(Predictor):
         guesses = [self._cached_guess(cached)] if cached is not None else []
         guesses.append(self.initial_guess(ts, vs))
         best = None
+        clock = _Deadline(self.deadline)
         for p0 in guesses:
-            candidate = self._fit(ts, vs, p0)
+            try:
+                candidate = self._robust_fit(ts, vs, p0, clock)
+            except _Overrun:
+                self.overruns += 1
+                break
             if candidate is not None and (best is None or candidate.rms < best.rms):
                 best = candidate
             if best is not None and cached is not None and best.rms < 2 * _noise_floor(vs):
@@ -196,8 +215,33 @@ class SinePredictor(Predictor):
     def _cached_guess(self, f: SineFit) -> tuple[float, float, float, float]:
         return (f.a, f.b, f.c, f.d)
 
+    def _robust_fit(
+        self,
+        ts: np.ndarray,
+        vs: np.ndarray,
+        p0: tuple[float, float, float, float],
+        clock: _Deadline,
+    ) -> SineFit | None:
+        first = self._fit(ts, vs, p0, clock)
+        if first is None:
+            return None
+        r = vs - np.asarray(first(ts))
+        sigma = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-9
+        keep = np.abs(r) <= self.outlier_k * sigma
+        if keep.all() or keep.sum() < max(8, len(ts) // 2):
+            return first
+        again = self._fit(ts[keep], vs[keep], (first.a, first.b, first.c, first.d), clock)
+        if again is None:
+            return first
+        # Report the newest time of the whole window, so refits stay due on the same schedule.
+        return SineFit(again.a, again.b, again.c, again.d, float(ts[-1]), again.rms)
+
     def _fit(
-        self, ts: np.ndarray, vs: np.ndarray, p0: tuple[float, float, float, float]
+        self,
+        ts: np.ndarray,
+        vs: np.ndarray,
+        p0: tuple[float, float, float, float],
+        clock: _Deadline | None = None,
     ) -> SineFit | None:
         b_lo = 2 * math.pi / self.period_bounds[1]
         b_hi = 2 * math.pi / self.period_bounds[0]
@@ -214,8 +258,9 @@ class SinePredictor(Predictor):
                 warnings.simplefilter("ignore", OptimizeWarning)
                 # Levenberg-Marquardt without bounds is several times faster than the bounded
                 # solver; the frequency bounds are checked on its answer instead.
+                model = _sine if clock is None else clock.watch(_sine)
                 popt, _ = curve_fit(
-                    _sine, ts - t_ref, vs, p0=(a0, b0, c_rel, d0), maxfev=self.maxfev
+                    model, ts - t_ref, vs, p0=(a0, b0, c_rel, d0), maxfev=self.maxfev
                 )
         except (RuntimeError, ValueError, TypeError):
             return None
@@ -231,6 +276,25 @@ class SinePredictor(Predictor):
         rms = float(np.sqrt(np.mean((_sine(ts - t_ref, a, b, c_rel, d) - vs) ** 2)))
         c = math.remainder(c_rel - b * t_ref, 2 * math.pi)
         return SineFit(a, b, c, d, float(ts[-1]), rms)
+
+
+class _Overrun(Exception):
+    """A fit ran past its deadline."""
+
+
+class _Deadline:
+    """A wall-clock budget that a fit's model function checks at every evaluation."""
+
+    def __init__(self, seconds: float) -> None:
+        self.end = time.perf_counter() + seconds
+
+    def watch(self, f: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
+        def checked(*args: Any) -> np.ndarray:
+            if time.perf_counter() > self.end:
+                raise _Overrun
+            return f(*args)
+
+        return checked
 
 
 def _noise_floor(vs: np.ndarray) -> float:

@@ -138,7 +138,7 @@ def save_artifacts(cfg: SearchConfig, result: SearchResult) -> list[Path]:
     assert result.winner is not None
     engine = result.engine
     rollouts = result.top[0].rollouts
-    _, baseline = measure(hand_engine(), hand_specs(), cfg.noise, rollouts, cfg.seed + 1)
+    _, baseline = measure(hand_engine(cfg.noise), hand_specs(), cfg.noise, rollouts, cfg.seed + 1)
     groups = {
         "top": [(t.name, r) for t, r in zip(result.top, result.top_results, strict=True)],
         "baseline": [(s.name, r) for s, r in zip(hand_specs(), baseline, strict=True)],

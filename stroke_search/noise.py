@@ -11,6 +11,17 @@ Each magnitude is the half-width of a uniform draw (or a relative factor), per r
 
 The floor tilt is a rotation of gravity by that angle in a random direction, which is what a
 tilted floor does to a ball.
+
+The challenge presets (``batter-play --challenge``) are ``default`` plus that challenge, with the
+magnitudes of ``batter.world.challenges``:
+
+| preset   | added to default                                                                  |
+|----------|-----------------------------------------------------------------------------------|
+| camera   | nothing: a stroke is open loop, the camera changes no stroke's physics; the robot |
+|          | meets a biased, heavy-tailed camera in its estimator (self-calibration, trimming) |
+| encoders | encoder offsets up to 20 mrad per joint instead of 2                              |
+| ground   | a terrain per rollout: 1 degree of slope off the ball's pad, bumps up to 2 cm     |
+| all      | encoders and ground together                                                      |
 """
 
 from __future__ import annotations
@@ -23,7 +34,9 @@ import mujoco
 import numpy as np
 
 from batter.errors import choose
+from batter.world.challenges import ENCODERS, GROUND
 from batter.world.contacts import ContactParams, Surface, apply_contacts
+from batter.world.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -45,15 +58,32 @@ class NoisePreset:
     """Relative change of each ball contact's friction (1)."""
     tilt_deg: float
     """Floor tilt (deg)."""
+    ground_tilt_deg: float = 0.0
+    """Slope of the ground off the ball's pad, a terrain's (deg)."""
+    bump_height: float = 0.0
+    """Largest bump of a terrain (m)."""
+
+    @property
+    def has_ground(self) -> bool:
+        return self.ground_tilt_deg > 0 or self.bump_height > 0
 
 
+_DEFAULT = NoisePreset("default", 0.005, 0.002, 0.05, 0.20, 0.05, 0.10, 0.10)
+_ENC = ENCODERS["encoder_offset"]
+_TILT, _BUMP = GROUND["ground_tilt_deg"], GROUND["ground_bump_height"]
 PRESETS = {
     p.name: p
     for p in (
         NoisePreset("none", 0, 0, 0, 0, 0, 0, 0),
         NoisePreset("low", 0.002, 0.001, 0.02, 0.10, 0.02, 0.05, 0.05),
-        NoisePreset("default", 0.005, 0.002, 0.05, 0.20, 0.05, 0.10, 0.10),
+        _DEFAULT,
         NoisePreset("high", 0.010, 0.005, 0.10, 0.40, 0.10, 0.20, 0.25),
+        dataclasses.replace(_DEFAULT, name="camera"),
+        dataclasses.replace(_DEFAULT, name="encoders", encoder=_ENC),
+        dataclasses.replace(_DEFAULT, name="ground", ground_tilt_deg=_TILT, bump_height=_BUMP),
+        dataclasses.replace(
+            _DEFAULT, name="all", encoder=_ENC, ground_tilt_deg=_TILT, bump_height=_BUMP
+        ),
     )
 }
 
@@ -77,6 +107,8 @@ class Perturbation:
     contacts: ContactParams
     gravity: np.ndarray
     """Gravity vector (m/s^2)."""
+    terrain: Terrain = Terrain()
+    """The ground of this rollout (flat unless the preset has ground)."""
 
 
 def draw(preset: NoisePreset, rng: np.random.Generator, base: ContactParams) -> Perturbation:
@@ -110,7 +142,13 @@ def draw(preset: NoisePreset, rng: np.random.Generator, base: ContactParams) -> 
             -g * math.cos(tilt),
         ]
     )
-    return Perturbation(ball, enc, gains, fric, contacts, gravity)
+    # Drawn last and only for ground presets, so the other presets' draws stay as they were.
+    terrain = (
+        Terrain.draw(preset.ground_tilt_deg, preset.bump_height, rng)
+        if preset.has_ground
+        else Terrain()
+    )
+    return Perturbation(ball, enc, gains, fric, contacts, gravity, terrain)
 
 
 def apply(model: mujoco.MjModel, p: Perturbation, nominal: mujoco.MjModel) -> None:

@@ -21,6 +21,7 @@ from batter.strokes import StrokeTable, load_dir, save
 from batter.world import tx90l
 from stroke_search.cost import stroke_cost
 from stroke_search.measure import StrokeSpec, measure
+from stroke_search.noise import get_preset
 from stroke_search.rollout import RolloutEngine
 
 RESTS = {"ready": tx90l.READY, "home": tx90l.HOME}
@@ -39,7 +40,8 @@ def remeasure(
     tables: list[StrokeTable], rest: np.ndarray, noise: str, rollouts: int, seed: int
 ) -> list[StrokeTable]:
     specs = [moved(t, rest) for t in tables]
-    new, results = measure(RolloutEngine(rest=rest), specs, noise, rollouts, seed)
+    engine = RolloutEngine(rest=rest, ground=get_preset(noise).has_ground)
+    new, results = measure(engine, specs, noise, rollouts, seed)
     out = []
     for old, t, r in zip(tables, new, results, strict=True):
         cost = stroke_cost(r, t.target_y if t.target_y is not None else 0.0).as_dict()

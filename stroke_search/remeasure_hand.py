@@ -15,14 +15,16 @@ from batter.strokes import DEFAULT_DIR, save
 from batter.world import tx90l
 from stroke_search.hand_tuned import FRAMES, HAND_TUNED, hand_waypoints
 from stroke_search.measure import StrokeSpec, measure
+from stroke_search.noise import get_preset
 from stroke_search.rollout import RolloutEngine
 
 HAND_DIR = DEFAULT_DIR / "hand"
 
 
-def hand_engine() -> RolloutEngine:
-    """Rollouts from the report's rest pose, where its strokes start."""
-    return RolloutEngine(rest=tx90l.HOME)
+def hand_engine(noise: str = "default") -> RolloutEngine:
+    """Rollouts from the report's rest pose, where its strokes start, able to roll them out
+    under the noise preset ``noise``."""
+    return RolloutEngine(rest=tx90l.HOME, ground=get_preset(noise).has_ground)
 
 
 def hand_specs() -> list[StrokeSpec]:
@@ -41,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.add_argument("--seed", type=non_negative_int, default=0)
         a = ap.parse_args(argv)
         source: dict[str, object] = {"source": "hand-tuned strokes of the report, re-measured"}
-        tables, _ = measure(hand_engine(), hand_specs(), a.noise, a.rollouts, a.seed, source)
+        tables, _ = measure(hand_engine(a.noise), hand_specs(), a.noise, a.rollouts, a.seed, source)
         for t in tables:
             save(t, a.out / f"{t.name}.json")
             c = t.crossings

@@ -13,6 +13,11 @@ Two phases keep it fast without changing the physics that matters:
 
 Both phases run in chunks through ``mujoco.rollout``, one MjData per thread, dropping the
 rollouts that have finished.
+
+Uneven ground (an engine built with ``ground=True``): every rollout's models carry its
+terrain's bumps, and a ball off the level pad around its start feels the slope as rotated
+gravity. In the first phase each rollout switches between a level and a tilted copy of its
+model at chunk boundaries, so chunks are kept short there (``GROUND_CHUNK``).
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ import numpy as np
 
 from batter.control import Setpoint
 from batter.world import tx90l
+from batter.errors import BatterError
+from batter.world import terrain as ground
 from batter.world.contacts import ContactParams, apply_contacts
 from batter.world.model import (
     BALL_RADIUS,
@@ -56,6 +63,9 @@ HORIZON = 4.0
 """Longest rollout from the decision (s): a ball that has not reached the goal line by then is
 too slow to beat chasing goalies, and counts as short."""
 PATH_EVERY = 5
+GROUND_CHUNK = 10
+"""Physics steps per chunk of the first phase on uneven ground: the slope then starts at most
+20 ms after the ball leaves its pad (about 1 mm of drift at the goal per degree)."""
 """Keep one ball position in this many physics steps for plots."""
 
 # Outcome codes of a rollout.
@@ -103,7 +113,9 @@ def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIn
     return np.repeat(ctrl, n_substeps, axis=0)
 
 
-def _arm_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
+def _arm_model(
+    contacts: ContactParams, physics_dt: float, bumps: bool = False
+) -> mujoco.MjModel:
     """The scene for the arm's part of a rollout: arm, ball and floor only.
 
     While the ball is within the arm's reach (1.6 m of the shoulder, so x < 0.7 m) neither goal
@@ -122,10 +134,14 @@ def _arm_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
         spec.delete(spec.body(f"goalie{i}"))
     for g in ("post_left", "post_right", "crossbar"):
         spec.delete(spec.geom(g))
+    if bumps:
+        ground.add_bumps(spec)
     return compile_spec(spec, contacts, physics_dt)
 
 
-def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjModel:
+def _ball_only_model(
+    contacts: ContactParams, physics_dt: float, bumps: bool = False
+) -> mujoco.MjModel:
     """The scene for the rest of a rollout: the ball, the floor and the goal."""
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     for a in list(spec.actuators):
@@ -139,6 +155,8 @@ def _ball_only_model(contacts: ContactParams, physics_dt: float) -> mujoco.MjMod
     spec.delete(spec.body("link0"))
     for i in (1, 2, 3):
         spec.delete(spec.body(f"goalie{i}"))
+    if bumps:
+        ground.add_bumps(spec)
     return compile_spec(spec, contacts, physics_dt)
 
 
@@ -152,16 +170,19 @@ class RolloutEngine:
         threads: int | None = None,
         chunk_steps: int = 50,
         rest: np.ndarray = tx90l.READY,
+        ground: bool = False,
     ) -> None:
         self.rest = np.array(rest, dtype=float)
         """The arm's pose at the decision: every program must start here (rad)."""
         self.contacts = contacts or ContactParams()
-        self.model = _arm_model(self.contacts, physics_dt)
+        self.ground = ground
+        """Whether rollouts may carry uneven ground (bump geoms, tilt switching)."""
+        self.model = _arm_model(self.contacts, physics_dt, ground)
         self.index = SceneIndex(self.model)
-        self.ball_model = _ball_only_model(self.contacts, physics_dt)
+        self.ball_model = _ball_only_model(self.contacts, physics_dt, ground)
         self.n_substeps = round(CONTROL_DT / physics_dt)
         self.threads = threads or os.cpu_count() or 1
-        self.chunk = chunk_steps
+        self.chunk = min(chunk_steps, GROUND_CHUNK) if ground else chunk_steps
         self._datas = [mujoco.MjData(self.model) for _ in range(self.threads)]
         self._ball_datas = [mujoco.MjData(self.ball_model) for _ in range(self.threads)]
         self.snapshot, self.warmstart = self._settle()
@@ -220,6 +241,8 @@ class RolloutEngine:
         start = np.array(swing_start) * sub
         setup, early = self._phase_zero(np.array(full), start)
 
+        if not self.ground and any(not p.terrain.flat for p in perturbations):
+            raise BatterError("uneven ground needs a RolloutEngine built with ground=True")
         models, ball_models = self._models_for(perturbations)
 
         length = horizon - int(start.min())
@@ -245,9 +268,10 @@ class RolloutEngine:
 
     def _models_for(
         self, perturbations: list[Perturbation]
-    ) -> tuple[list[mujoco.MjModel], list[mujoco.MjModel]]:
-        """Perturbed copies of both models, one pair per perturbation, cached: a search rolls
-        every batch out under the same draws."""
+    ) -> tuple[list[tuple[mujoco.MjModel, mujoco.MjModel]], list[mujoco.MjModel]]:
+        """Perturbed copies of both models, cached: a search rolls every batch out under the
+        same draws. Per perturbation: (arm model on the pad, arm model off it) and the
+        ball-only model; the two arm models are one object unless the ground is tilted."""
         key = tuple(id(p) for p in perturbations)
         if self._model_cache is not None and self._model_cache[0] == key:
             return self._model_cache[1], self._model_cache[2]  # type: ignore[return-value]
@@ -255,10 +279,16 @@ class RolloutEngine:
         for p in perturbations:
             mm = _copy(self.model)
             apply(mm, p, self.model)
-            models.append(mm)
+            ground.write(mm, p.terrain)
+            off = mm
+            if p.terrain.tilt_deg > 0:
+                off = _copy(mm)
+                off.opt.gravity[:] = p.terrain.gravity
+            models.append((mm, off))
             bm = _copy(self.ball_model)
-            bm.opt.gravity[:] = p.gravity
+            bm.opt.gravity[:] = p.terrain.gravity if p.terrain.tilt_deg > 0 else p.gravity
             apply_contacts(bm, p.contacts)
+            ground.write(bm, p.terrain)
             ball_models.append(bm)
         self._model_cache = (key, models, ball_models, list(perturbations))
         return models, ball_models
@@ -284,7 +314,7 @@ class RolloutEngine:
 
     def _phase_one(
         self,
-        models: list[mujoco.MjModel],
+        models: list[tuple[mujoco.MjModel, mujoco.MjModel]],
         ctrl: np.ndarray,
         state0: np.ndarray,
         tr: _Tracker,
@@ -302,8 +332,9 @@ class RolloutEngine:
         warm = np.zeros((len(active), m.nv))
         while active.size and t0 < ctrl.shape[1]:
             n = min(self.chunk, ctrl.shape[1] - t0)
+            pad = ground.on_pad(state[:, qa : qa + 2]) if self.ground else None
             out, sens = mujoco.rollout.rollout(
-                [models[k % n_r] for k in active],
+                [models[k % n_r][0 if pad is None or pad[i] else 1] for i, k in enumerate(active)],
                 self._datas,
                 state,
                 ctrl[active, t0 : t0 + n],

@@ -132,7 +132,7 @@ def run_search(
     sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
     study = open_study(cfg.study_name, storage, sampler, cfg.resume)
     rest = RESTS[choose("rest pose", cfg.rest, RESTS)]
-    engine = engine or RolloutEngine(rest=rest)
+    engine = engine or RolloutEngine(rest=rest, ground=preset.has_ground)
     builder = CandidateBuilder(rest)
     perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
     dists = distributions()

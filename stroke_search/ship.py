@@ -1,7 +1,11 @@
 """Search every shipped target and install the winners into ``strokes/``.
 
     python -m stroke_search.ship [--trials 500] [--seed 0] [--runs runs/ship]
-                                 [--targets left center right ...]
+                                 [--targets left center right ...] [--noise default]
+                                 [--strokes DIR]
+
+With a challenge's noise preset (``--noise encoders --strokes strokes/encoders``) it ships the
+strokes ``batter-play --challenge encoders`` plays with.
 
 Each target is one ``batter-search`` run folder under ``--runs`` (strokes searched from the
 report's rest pose); each winner is then re-measured from the READY rest pose, where the robot
@@ -18,6 +22,7 @@ from batter.cli import ArgumentParser, non_negative_int, positive_int, run
 from batter.strokes import DEFAULT_DIR, load, save
 from batter.world import tx90l
 from stroke_search.cli import main as search_main
+from stroke_search.noise import get_preset
 from stroke_search.remeasure import remeasure
 from stroke_search.search import parse_target
 
@@ -32,7 +37,9 @@ def ship(argv: list[str] | None) -> int:
     ap.add_argument("--runs", type=Path, default=Path("runs/ship"))
     ap.add_argument("--strokes", type=Path, default=DEFAULT_DIR)
     ap.add_argument("--targets", nargs="+", default=list(SHIPPED_TARGETS))
+    ap.add_argument("--noise", default="default", help="noise preset of searches and tables")
     a = ap.parse_args(argv)
+    get_preset(a.noise)
     for target in a.targets:
         name, _ = parse_target(target)
         out = a.runs / name
@@ -48,6 +55,8 @@ def ship(argv: list[str] | None) -> int:
                 str(a.seed),
                 "--out",
                 str(out),
+                "--noise",
+                a.noise,
                 "--quiet",
             ]
         )
@@ -56,7 +65,7 @@ def ship(argv: list[str] | None) -> int:
             return code
         # Searched from the report's rest pose, played from READY: re-measure from there.
         (winner,) = remeasure(
-            [load(out / "strokes" / f"search_{name}.json")], tx90l.READY, "default", 64, a.seed + 1
+            [load(out / "strokes" / f"search_{name}.json")], tx90l.READY, a.noise, 64, a.seed + 1
         )
         save(winner, a.strokes / f"{winner.name}.json")
         g = winner.crossings[-1]

@@ -123,26 +123,25 @@ class Draw:
     """Generator of the heavy-tailed camera noise (its own, so the original draws stay)."""
 
 
+CAMERA = {"camera_bias_px": (2.0, 1.5), "camera_tail_px": 0.5}
+ENCODERS = {"encoder_offset": 0.02}
+GROUND = {"ground_tilt_deg": 1.0, "ground_bump_height": 0.02}
+
 CHALLENGES = {
     c.name: c
     for c in (
         Challenge("none"),
-        Challenge("camera", camera_bias_px=(1.5, 1.0), camera_tail_px=0.3),
-        Challenge("encoders", encoder_offset=0.01),
-        Challenge("ground", ground_tilt_deg=0.3, ground_bump_height=0.01),
-        Challenge(
-            "all",
-            camera_bias_px=(1.5, 1.0),
-            camera_tail_px=0.3,
-            encoder_offset=0.01,
-            ground_tilt_deg=0.3,
-            ground_bump_height=0.01,
-        ),
+        Challenge("camera", **CAMERA),  # type: ignore[arg-type]
+        Challenge("encoders", **ENCODERS),  # type: ignore[arg-type]
+        Challenge("ground", **GROUND),  # type: ignore[arg-type]
+        Challenge("all", **CAMERA, **ENCODERS, **GROUND),  # type: ignore[arg-type]
     )
 }
-"""Named challenges. Magnitudes: a 1.5 px bias moves a goalie's estimate by 3 to 4 cm; 10 mrad
-of encoder offset turns the paddle's face by up to 0.6 degrees per joint; a 0.3 degree slope
-drifts a ball about 4 cm sideways over its 2 s to the goal; 1 cm bumps deflect it by several."""
+"""Named challenges. What they do: a 2 px bias moves a goalie's estimate by 4 to 6 cm, and
+the 2-dof tails put one edge in twenty more than 2 px off; 20 mrad of encoder offset turns
+the paddle by up to a degree and shifts a stroke's goal-line crossing by tens of centimetres;
+a 1 degree slope drifts a ball 10 to 20 cm over its 2 s to the goal, and 2 cm bumps deflect
+it by as much again."""
 
 
 def get_challenge(name: str) -> Challenge:
