@@ -69,10 +69,12 @@ GROUND_CHUNK = 10
 """Keep one ball position in this many physics steps for plots."""
 
 # Outcome codes of a rollout.
-SCORED, WIDE, POST, SHORT, FELL_OFF, NO_CONTACT = range(6)
+SCORED, WIDE, POST, SHORT, FELL_OFF, NO_CONTACT, DIVERGED = range(7)
 ARM_SENSORS = ("ball_robot", "robot_floor")
 """The contact sensors the arm's part of a rollout keeps, in sensordata order."""
-OUTCOME_NAMES = ("scored", "wide", "post", "short", "fell_off", "no_contact")
+OUTCOME_NAMES = ("scored", "wide", "post", "short", "fell_off", "no_contact", "diverged")
+"""A rollout diverged when its state went non-finite or MuJoCo, finding an unstable
+acceleration, reset it (its clock jumps back); its other figures then mean nothing."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +105,11 @@ class RolloutResult:
     @property
     def n(self) -> int:
         return len(self.outcome)
+
+    @property
+    def diverged(self) -> np.ndarray:
+        """(R,) the rollout's simulation went unstable."""
+        return np.asarray(self.outcome == DIVERGED)
 
 
 def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIndex) -> np.ndarray:
@@ -239,7 +246,7 @@ class RolloutEngine:
             block[len(c) :] = c[-1]
             full.append(block)
         start = np.array(swing_start) * sub
-        setup, early = self._phase_zero(np.array(full), start)
+        setup, early, bad_setup = self._phase_zero(np.array(full), start)
 
         if not self.ground and any(not p.terrain.flat for p in perturbations):
             raise BatterError("uneven ground needs a RolloutEngine built with ground=True")
@@ -262,6 +269,8 @@ class RolloutEngine:
                 state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
         tracker = _Tracker(b, self.model.opt.timestep, np.repeat(start, n_r))
         tracker.early[:] = np.repeat(early, n_r)
+        # A setup that diverged diverges every rollout that would start from it.
+        tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
         self._phase_one(models, ctrl, state0, tracker, n_r, np.repeat(start, n_r), horizon)
         self._phase_two(ball_models, tracker, n_r)
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
@@ -293,11 +302,15 @@ class RolloutEngine:
         self._model_cache = (key, models, ball_models, list(perturbations))
         return models, ball_models
 
-    def _phase_zero(self, ctrl: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each program's setup in the nominal world: (state at its swing, touched early)."""
+    def _phase_zero(
+        self, ctrl: np.ndarray, start: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each program's setup in the nominal world: (state at its swing, touched early,
+        diverged)."""
         n = int(start.max())
         if n == 0:
-            return np.tile(self.snapshot, (len(ctrl), 1)), np.zeros(len(ctrl), dtype=bool)
+            none = np.zeros(len(ctrl), dtype=bool)
+            return np.tile(self.snapshot, (len(ctrl), 1)), none, none.copy()
         out, sens = mujoco.rollout.rollout(
             self.model,
             self._datas,
@@ -310,7 +323,11 @@ class RolloutEngine:
         state = out[rows, start - 1]
         touched = sens[:, :, ARM_SENSORS.index("ball_robot")] > 0
         early = np.array([touched[i, : start[i]].any() for i in rows])
-        return state, early
+        dt = self.model.opt.timestep
+        bad = np.array(
+            [_diverged(self.snapshot[None], out[i : i + 1, : start[i]], dt)[0] for i in rows]
+        )
+        return state, early, bad
 
     def _phase_one(
         self,
@@ -326,8 +343,8 @@ class RolloutEngine:
         nq = m.nq
         qa = 1 + self.index.ball_qpos
         va = 1 + nq + self.index.ball_qvel
-        state = state0
-        active = np.arange(state.shape[0])
+        active = np.flatnonzero(~tr.done)
+        state = state0[active]
         t0 = 0  # steps since each row's own swing start
         warm = np.zeros((len(active), m.nv))
         while active.size and t0 < ctrl.shape[1]:
@@ -341,6 +358,7 @@ class RolloutEngine:
                 initial_warmstart=warm,
             )
             self.steps += out.shape[0] * n
+            tr.diverge(active, _diverged(state, out, m.opt.timestep))
             ball = out[:, :, qa : qa + 3]
             vel = out[:, :, va : va + 3]
             q = out[:, :, 1 : 1 + tx90l.N_JOINTS]
@@ -386,12 +404,22 @@ class RolloutEngine:
             )
             self.steps += out.shape[0] * chunk
             self.ball_steps += out.shape[0] * chunk
+            tr.diverge(active, _diverged(state, out, bm.opt.timestep))
             tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
             t_step = t_step + chunk
             over = t_step >= horizon
             tr.finish_timeouts(active[over & ~tr.done[active]])
             keep = ~tr.done[active] & ~over
             active, state, t_step = active[keep], out[keep, -1], t_step[keep]
+
+
+def _diverged(state0: np.ndarray, out: np.ndarray, dt: float) -> np.ndarray:
+    """Rows of a chunk whose simulation went unstable: a non-finite state, or a clock that
+    did not advance one step per step (MuJoCo resets an unstable simulation to time 0)."""
+    n = out.shape[1]
+    expected = state0[:, :1] + dt * np.arange(1, n + 1)[None, :]
+    clock = np.abs(out[:, :, 0] - expected) > 0.5 * dt
+    return np.asarray(clock.any(axis=1) | ~np.isfinite(out).all(axis=(1, 2)))
 
 
 def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
@@ -488,6 +516,13 @@ class _Tracker:
         for k in np.flatnonzero(ends >= 0).tolist():
             code = ends[k]
             self._end(int(rows[k]), int(code))
+
+    def diverge(self, rows: np.ndarray, bad: np.ndarray) -> None:
+        """End the rows of a chunk whose simulation diverged."""
+        for r in rows[bad]:
+            if not self.done[r]:
+                self.outcome[r] = DIVERGED
+                self.done[r] = True
 
     def handoff(self, rows: np.ndarray, last: np.ndarray, qa: int, va: int) -> None:
         self.handed[rows] = True

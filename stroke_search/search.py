@@ -24,6 +24,7 @@ from stroke_search.cost import CostTerms, CostWeights, stroke_cost
 from stroke_search.measure import StrokeSpec, measure, programs
 from stroke_search.noise import get_preset
 from stroke_search.rollout import RolloutEngine, RolloutResult
+from stroke_search import workers
 from stroke_search.study import distributions, make_sampler, open_storage, open_study
 
 RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
@@ -140,39 +141,68 @@ def run_search(
     t0 = time.perf_counter()
     interrupted = False
     pending: list[optuna.Trial] = []
+    failures = 0
+    budget = workers.BudgetReached(study, cfg.trials)
+    me = workers.this_worker()
     try:
-        while _count(study) < cfg.trials:
+        workers.reclaim_stale(study)
+        while not budget.reached and workers.counted(study) < cfg.trials:
             pending = []
             batch: list[tuple[optuna.Trial, Candidate]] = []
-            for _ in range(min(cfg.batch, cfg.trials - _count(study))):
+            room = cfg.trials - workers.used(study)
+            if room <= 0:
+                break  # the rest is in flight in other workers
+            for _ in range(min(cfg.batch, room)):
                 trial = study.ask(dists)
                 pending.append(trial)
+                trial.set_user_attr(workers.WORKER, me)
+                if workers.over_budget(study, trial, cfg.trials):
+                    # Another worker asked at the same moment and the budget is full.
+                    trial.set_user_attr(workers.REASON, "over budget")
+                    study.tell(trial, state=TrialState.FAIL)
+                    pending.remove(trial)
+                    break
                 cand = builder.build(params_of(trial), f"trial{trial.number}", cfg.target_y)
                 ik_time += cand.ik_seconds
                 ik_solves += cand.ik_solves
                 if cand.spec is None:
                     # An IK failure prunes the trial; it never stops the search.
-                    trial.set_user_attr("reason", cand.reason)
-                    study.tell(trial, state=TrialState.PRUNED)
+                    trial.set_user_attr(workers.REASON, cand.reason)
+                    frozen = study.tell(trial, state=TrialState.PRUNED)
                     pending.remove(trial)
+                    budget.check(frozen)
                 else:
                     batch.append((trial, cand))
             if batch:
                 specs = [c.spec for _, c in batch if c.spec is not None]
                 results = engine.run(programs(specs), perts, [s.swing_start for s in specs])
                 for (trial, _), spec, r in zip(batch, specs, results, strict=True):
+                    pending.remove(trial)
+                    if r.diverged.any():
+                        # Its figures mean nothing; it fails, and another trial replaces it.
+                        trial.set_user_attr(workers.REASON, "diverged")
+                        trial.set_user_attr("diverged_rollouts", int(r.diverged.sum()))
+                        study.tell(trial, state=TrialState.FAIL)
+                        failures += 1
+                        continue
                     terms = stroke_cost(r, cfg.target_y, weights)
                     trial.set_user_attr("terms", _finite(terms.as_dict()))
                     trial.set_user_attr("waypoints", spec.waypoints)
                     trial.set_user_attr("frames", spec.frames)
-                    study.tell(trial, terms.total)
-                    pending.remove(trial)
+                    budget.check(study.tell(trial, terms.total))
                     feasible += 1
+            if failures > workers.MAX_FAILURES:
+                raise BatterError(
+                    f"{failures} trials diverged in simulation; the model or the noise preset "
+                    "is unstable (see the trials' 'diverged_rollouts')"
+                )
+            workers.reclaim_stale(study)
             if progress is not None:
-                progress(_count(study), cfg.trials, _best(study))
+                progress(workers.counted(study), cfg.trials, _best(study))
     except KeyboardInterrupt:
         interrupted = True
         for trial in pending:
+            trial.set_user_attr(workers.REASON, "interrupted")
             study.tell(trial, state=TrialState.FAIL)
     seconds = time.perf_counter() - t0
     stats = {
@@ -190,10 +220,6 @@ def run_search(
     return SearchResult(
         study, winner, top, results, top_params, seconds, eval_seconds, interrupted, stats, engine
     )
-
-
-def _count(study: optuna.Study) -> int:
-    return len(study.get_trials(deepcopy=False))
 
 
 def _best(study: optuna.Study) -> float:
@@ -242,6 +268,7 @@ def _measure_top(
     tables, results = measure(engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance)
     costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
     order = np.argsort([c.total for c in costs], kind="stable")
+    order = np.array([i for i in order if not results[i].diverged.any()], dtype=int)
     ranked: list[StrokeTable] = []
     for rank, i in enumerate(order):
         t = tables[i]

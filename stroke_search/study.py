@@ -48,11 +48,20 @@ def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampl
 def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
     """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
     if url is None:
-        run_dir.mkdir(parents=True, exist_ok=True)
         from optuna.storages.journal import JournalFileBackend
 
-        backend = JournalFileBackend(str(run_dir / JOURNAL_NAME))
-        return optuna.storages.JournalStorage(backend)
+        from stroke_search.workers import repair_journal
+
+        path = run_dir / JOURNAL_NAME
+        try:
+            run_dir.mkdir(parents=True, exist_ok=True)
+            repair_journal(path)  # a worker killed mid-append leaves a torn last line
+            backend = JournalFileBackend(str(path))
+            return optuna.storages.JournalStorage(backend)
+        except OSError as e:
+            raise BatterError(f"cannot open journal {path}: {e.strerror or e}") from None
+        except ValueError as e:  # optuna's "Invalid log format": not a journal
+            raise BatterError(f"journal {path} is not a readable study journal: {e}") from None
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
         raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
     last: Exception | None = None
