@@ -38,6 +38,11 @@ def ship(argv: list[str] | None) -> int:
     ap.add_argument("--strokes", type=Path, default=DEFAULT_DIR)
     ap.add_argument("--targets", nargs="+", default=list(SHIPPED_TARGETS))
     ap.add_argument("--noise", default="default", help="noise preset of searches and tables")
+    ap.add_argument(
+        "--rest",
+        default="home",
+        help="rest pose the searches start from: home (then moved to ready) or ready",
+    )
     a = ap.parse_args(argv)
     get_preset(a.noise)
     for target in a.targets:
@@ -57,6 +62,8 @@ def ship(argv: list[str] | None) -> int:
                 str(out),
                 "--noise",
                 a.noise,
+                "--rest",
+                a.rest,
                 "--quiet",
             ]
         )
