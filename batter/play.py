@@ -18,7 +18,7 @@ import numpy as np
 from batter.cli import ArgumentParser, finite_float, non_negative_int, pixel_pair, run
 from batter.errors import BatterError
 from batter.fsm import Robot
-from batter.strokes import DEFAULT_DIR, load_dir
+from batter.strokes import default_dir, load_dir
 from batter.trace import TraceWriter, check_writable
 from batter.world.challenges import CHALLENGES, Challenge, get_challenge
 from batter.world.game import Game, GameResult, StepRecord
@@ -40,7 +40,11 @@ def parser() -> ArgumentParser:
     ap.add_argument(
         "--omniscient", action="store_true", help="also give the controller the true state"
     )
-    ap.add_argument("--strokes", type=Path, default=DEFAULT_DIR, help="directory of stroke tables")
+    ap.add_argument(
+        "--strokes",
+        type=Path,
+        help="directory of stroke tables (default strokes/, or strokes/<challenge> if it exists)",
+    )
     ap.add_argument(
         "--viewer", action="store_true", help="watch in MuJoCo's viewer; 'u' toggles user mode"
     )
@@ -92,7 +96,7 @@ def play(argv: list[str] | None = None) -> int:
             raise BatterError(f"--video {a.video} must end in .gif or .mp4")
     if a.report is not None and a.report.exists() and not a.report.is_dir():
         raise BatterError(f"--report {a.report} exists and is not a directory")
-    tables = load_dir(a.strokes)
+    tables = load_dir(a.strokes if a.strokes is not None else default_dir(challenge.name))
     robot = Robot(tables, level)
     game = Game(level, robot, seed=a.seed, omniscient=a.omniscient, challenge=challenge)
     hooks: list[Callable[[StepRecord], None]] = []
@@ -134,8 +138,7 @@ def play(argv: list[str] | None = None) -> int:
     if not a.quiet:
         print(
             f"level {level.name}, rules {level.rules}, seed {a.seed}, "
-            f"challenge {challenge.name}, strokes: "
-            + ", ".join(t.name for t in tables)
+            f"challenge {challenge.name}, strokes: " + ", ".join(t.name for t in tables)
         )
 
     def every(r: StepRecord) -> None:

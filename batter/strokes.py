@@ -199,9 +199,17 @@ def load(path: Path) -> StrokeTable:
         data = json.loads(Path(path).read_text())
     except FileNotFoundError:
         raise BatterError(f"no stroke table at {path}") from None
-    except (OSError, json.JSONDecodeError) as e:
+    except (OSError, ValueError, RecursionError) as e:  # ValueError: bad JSON or bad UTF-8
         raise BatterError(f"malformed stroke table {path}: {e}") from None
     return validate(data, str(path))
+
+
+def default_dir(challenge: str = "none") -> Path:
+    """Where the shipped strokes for playing under ``challenge`` are: ``strokes/<challenge>``
+    when strokes were searched under that challenge's preset, else ``strokes/``."""
+    base = challenge.split("+", 1)[0]
+    d = DEFAULT_DIR / base
+    return d if base != "none" and d.is_dir() and any(d.glob("*.json")) else DEFAULT_DIR
 
 
 def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:

@@ -6,7 +6,8 @@
 
 Each game is exactly what ``batter-play --level L --rules R --seed S --strokes DIR
 --challenge C`` plays. ``--strokes`` may name one directory per challenge as
-``C=DIR,C=DIR``; challenges not named use the first plain directory (default ``strokes/``).
+``C=DIR,C=DIR``; challenges not named use the first plain directory, or else the strokes
+``batter-play --challenge C`` plays with (``strokes/C`` if it exists, else ``strokes/``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import numpy as np
 
 from batter.fsm import Robot
-from batter.strokes import DEFAULT_DIR, load_dir
+from batter.strokes import default_dir, load_dir
 from batter.world.challenges import get_challenge
 from batter.world.game import Game
 from batter.world.levels import get_level
@@ -30,7 +31,9 @@ from batter.world.levels import get_level
 def one_game(job: tuple[str, str, str, str, int]) -> tuple[float, float, list[str]]:
     strokes, rules, level_name, challenge, seed = job
     level = get_level(level_name, rules)
-    r = Game(level, Robot(load_dir(strokes), level), seed=seed, challenge=get_challenge(challenge)).run()
+    r = Game(
+        level, Robot(load_dir(strokes), level), seed=seed, challenge=get_challenge(challenge)
+    ).run()
     return (
         r.score,
         r.penalties.total,
@@ -40,7 +43,7 @@ def one_game(job: tuple[str, str, str, str, int]) -> tuple[float, float, list[st
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--strokes", default=str(DEFAULT_DIR))
+    ap.add_argument("--strokes", default="")
     ap.add_argument("--seeds", default="0:20", help="start:stop")
     ap.add_argument("--levels", default="easy,medium,hard")
     ap.add_argument("--rules", default="final,report")
@@ -48,18 +51,18 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     a = ap.parse_args()
     lo, hi = (int(v) for v in a.seeds.split(":"))
-    default_dir, per = str(DEFAULT_DIR), {}
-    for item in a.strokes.split(","):
+    plain, per = "", {}
+    for item in filter(None, a.strokes.split(",")):
         if "=" in item:
             k, v = item.split("=", 1)
             per[k] = v
         else:
-            default_dir = item
+            plain = item
     print("| challenge | strokes | rules | level | mean | min | penalties | outcomes |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     with ProcessPoolExecutor(a.jobs) as pool:
         for challenge in a.challenges.split(","):
-            strokes = per.get(challenge, default_dir)
+            strokes = per.get(challenge, plain or str(default_dir(challenge)))
             for rules in a.rules.split(","):
                 for name in a.levels.split(","):
                     jobs = [(strokes, rules, name, challenge, s) for s in range(lo, hi)]

@@ -31,9 +31,9 @@ import mujoco.rollout
 import numpy as np
 
 from batter.control import Setpoint
-from batter.world import tx90l
 from batter.errors import BatterError
 from batter.world import terrain as ground
+from batter.world import tx90l
 from batter.world.contacts import ContactParams, apply_contacts
 from batter.world.model import (
     BALL_RADIUS,
@@ -120,9 +120,7 @@ def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIn
     return np.repeat(ctrl, n_substeps, axis=0)
 
 
-def _arm_model(
-    contacts: ContactParams, physics_dt: float, bumps: bool = False
-) -> mujoco.MjModel:
+def _arm_model(contacts: ContactParams, physics_dt: float, bumps: bool = False) -> mujoco.MjModel:
     """The scene for the arm's part of a rollout: arm, ball and floor only.
 
     While the ball is within the arm's reach (1.6 m of the shoulder, so x < 0.7 m) neither goal

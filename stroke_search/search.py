@@ -19,12 +19,12 @@ from optuna.trial import TrialState
 from batter.errors import BatterError, choose
 from batter.strokes import StrokeTable, save
 from batter.world import tx90l
+from stroke_search import workers
 from stroke_search.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.cost import CostTerms, CostWeights, stroke_cost
 from stroke_search.measure import StrokeSpec, measure, programs
 from stroke_search.noise import get_preset
 from stroke_search.rollout import RolloutEngine, RolloutResult
-from stroke_search import workers
 from stroke_search.study import distributions, make_sampler, open_storage, open_study
 
 RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}

@@ -16,8 +16,8 @@ import mujoco
 import numpy as np
 
 from batter.control import Controller, Observation
-from batter.world import tx90l
 from batter.world import terrain as ground
+from batter.world import tx90l
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, Omniscient, detect
 from batter.world.challenges import Challenge
 from batter.world.contacts import ContactParams

@@ -79,7 +79,9 @@ class Terrain:
         for b in self.bumps:
             ok = all(math.isfinite(v) for v in (b.x, b.y, b.height, b.radius))
             if not ok or not 0 < b.height <= MAX_BUMP_HEIGHT or b.radius <= 2 * b.height:
-                raise BatterError(f"bump {b} must be 0..{MAX_BUMP_HEIGHT} m high and wider than high")
+                raise BatterError(
+                    f"bump {b} must be 0..{MAX_BUMP_HEIGHT} m high and wider than high"
+                )
 
     @property
     def flat(self) -> bool:
@@ -113,7 +115,9 @@ class Terrain:
         """Gravity a ball off the pad feels (m/s^2)."""
         a = math.radians(self.tilt_deg)
         s = GRAVITY * math.sin(a)
-        return np.array([s * math.cos(self.azimuth), s * math.sin(self.azimuth), -GRAVITY * math.cos(a)])
+        return np.array(
+            [s * math.cos(self.azimuth), s * math.sin(self.azimuth), -GRAVITY * math.cos(a)]
+        )
 
     def height(self, x: float, y: float) -> float:
         """Height of the bumps over the floor plane at (x, y) (m)."""
@@ -129,10 +133,10 @@ class Terrain:
 LEVEL_GRAVITY = np.array([0.0, 0.0, -GRAVITY])
 
 
-def on_pad(ball_xy: np.ndarray) -> np.ndarray | bool:
-    """Whether a ball centre (..., 2) is over the level pad."""
+def on_pad(ball_xy: np.ndarray) -> np.ndarray:
+    """Whether ball centres (..., 2) are over the level pad (a boolean array of shape ...)."""
     d = np.asarray(ball_xy)[..., :2] - BALL_START[:2]
-    return np.hypot(d[..., 0], d[..., 1]) <= PAD_RADIUS
+    return np.asarray(np.hypot(d[..., 0], d[..., 1]) <= PAD_RADIUS)
 
 
 def add_bumps(spec: mujoco.MjSpec) -> None:
