@@ -17,11 +17,13 @@ the ball needs to pass the box and the crossing time's spread.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from batter.errors import BatterError
 from batter.strokes import StrokeTable
 from batter.world.goalies import CHASE_RANGE, HALF_WIDTH
 from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_SIZE, GOALIE_X
@@ -45,6 +47,15 @@ class Shot:
     """Decision time (s)."""
 
 
+def playable(table: StrokeTable) -> bool:
+    """Whether a table says where and when its ball crosses every goalie line; a stroke whose
+    balls mostly stop short has NaN there and is of no use to the chooser."""
+    figures = [
+        getattr(table.crossing(x), k) for x in GOALIE_X for k in ("t", "y", "t_std", "y_std")
+    ]
+    return all(math.isfinite(v) for v in figures)
+
+
 class Chooser:
     """Ranks the strokes; ``choose`` returns the best one above ``threshold``, or None."""
 
@@ -56,9 +67,13 @@ class Chooser:
         threshold: float = 0.05,
         sigma_k: float = 2.0,
     ) -> None:
-        if not strokes:
-            raise ValueError("the chooser needs at least one stroke")
-        self.strokes = list(strokes)
+        usable = [t for t in strokes if playable(t)]
+        if not usable:
+            names = ", ".join(t.name for t in strokes) or "none"
+            raise BatterError(
+                f"no stroke reaches all three goalie lines in its measurement ({names})"
+            )
+        self.strokes = usable
         self.chase_speed = chase_speed
         self.anchor = HALF_WIDTH if chase_anchor == "centre" else 0.0
         self.threshold = threshold

@@ -113,6 +113,7 @@ class Robot:
 
     def step(self, obs: Observation) -> Setpoint:
         self._t = obs.t
+        self.predictor.start_cycle()
         est = self.estimator.update(obs.t, obs.blobs)
         self.last_estimate = est
         self._learn(est)

@@ -140,11 +140,17 @@ class SinePredictor(Predictor):
         """Fits that raised or were rejected (for diagnostics)."""
         self._fallback = LinearPredictor()
         self._refit_budget = 1
+        self._cycle: _Deadline | None = None
 
     def add_point(self, t: float, observation: Mapping[str, float]) -> None:
         super().add_point(t, observation)
         self._fallback.add_point(t, observation)
         self._refit_budget = 1  # one refit per new sample: the fits of several names stagger
+
+    def start_cycle(self) -> None:
+        """Begin one control cycle: every fit until the next call shares one ``deadline``, so
+        however many names fall due together, a cycle spends at most that long fitting."""
+        self._cycle = _Deadline(self.deadline)
 
     def fit(self, name: str) -> SineFit | None:
         """The current fit of ``name``, refitting when due; None while history is too short."""
@@ -161,7 +167,9 @@ class SinePredictor(Predictor):
         guesses = [self._cached_guess(cached)] if cached is not None else []
         guesses.append(self.initial_guess(ts, vs))
         best = None
-        clock = _Deadline(self.deadline)
+        clock = self._cycle or _Deadline(self.deadline)
+        if clock.expired:
+            return cached  # this cycle's fitting time is spent; the cache serves
         for p0 in guesses:
             try:
                 candidate = self._robust_fit(ts, vs, p0, clock)
@@ -287,6 +295,10 @@ class _Deadline:
 
     def __init__(self, seconds: float) -> None:
         self.end = time.perf_counter() + seconds
+
+    @property
+    def expired(self) -> bool:
+        return time.perf_counter() > self.end
 
     def watch(self, f: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
         def checked(*args: Any) -> np.ndarray:

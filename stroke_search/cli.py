@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import optuna
@@ -59,6 +60,21 @@ def parser() -> ArgumentParser:
     return ap
 
 
+def no_stroke_message(study: optuna.Study, name: str, y: float) -> str:
+    """Why a search has no winner, in one line: what became of its trials."""
+    trials = study.get_trials(deepcopy=False)
+    reasons = Counter(
+        str(t.user_attrs.get("reason", t.state.name.lower()))
+        for t in trials
+        if t.state != optuna.trial.TrialState.COMPLETE
+    )
+    common = ", ".join(f"{k} ({v})" for k, v in reasons.most_common(3))
+    return (
+        f"no stroke reaches target {name} (y = {y:+.2f} m): none of {len(trials)} trials "
+        f"gave a feasible stroke; {common or 'no trials ran'}"
+    )
+
+
 def search(argv: list[str] | None) -> int:
     a = parser().parse_args(argv)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -101,6 +117,8 @@ def search(argv: list[str] | None) -> int:
     result = run_search(cfg, progress)
     if tty and not a.quiet:
         print(file=sys.stderr)
+    if result.winner is None and not result.interrupted:
+        raise BatterError(no_stroke_message(result.study, name, y))
     written = write_outputs(cfg, result)
     if result.winner is not None and result.top_results:
         draw_fan(
@@ -117,8 +135,8 @@ def search(argv: list[str] | None) -> int:
         f"{len(result.top)}){' - interrupted, kept what was done' if result.interrupted else ''}"
     )
     if result.winner is None:
-        print("no feasible stroke found", file=sys.stderr)
-        return 1
+        print("interrupted before any stroke was measured", file=sys.stderr)
+        return 130
     w = result.winner
     gl = w.crossings[-1]
     print(

@@ -1,0 +1,216 @@
+"""Faults: a search killed mid-run, rollouts that diverge, sine fits that fail or run long."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from batter.fsm import Robot
+from batter.predictor import SinePredictor
+from batter.strokes import load_dir
+from batter.world.game import Game
+from batter.world.levels import get_level
+from stroke_search import workers
+from stroke_search.measure import programs
+from stroke_search.noise import get_preset
+from stroke_search.remeasure_hand import hand_engine, hand_specs
+from stroke_search.rollout import RolloutEngine
+from stroke_search.search import SearchConfig, run_search
+from stroke_search.study import JOURNAL_NAME, open_storage
+
+
+def unstable(p):
+    """A perturbation under which the simulation blows up (MuJoCo flags the acceleration)."""
+    return dataclasses.replace(p, gravity=np.array([0.0, 0.0, -1e11]))
+
+
+def test_a_diverging_rollout_is_flagged_and_the_others_are_untouched():
+    eng = hand_engine()
+    perts = eng.perturbations(3, get_preset("default"), 0)
+    specs = hand_specs()[:1]
+    good = eng.run(programs(specs), perts, [s.swing_start for s in specs])[0]
+    eng2 = hand_engine()
+    mixed = eng2.run(
+        programs(specs), [perts[0], unstable(perts[1]), perts[2]], [s.swing_start for s in specs]
+    )[0]
+    assert mixed.diverged.tolist() == [False, True, False]
+    assert np.array_equal(mixed.cross_y[[0, 2]], good.cross_y[[0, 2]])
+
+
+class FlakyEngine(RolloutEngine):
+    """Real rollouts, but every other batch runs in a world that diverges."""
+
+    calls = 0
+
+    def run(self, programs, perturbations, swing_start):
+        FlakyEngine.calls += 1
+        if FlakyEngine.calls % 2 == 0:
+            perturbations = [unstable(p) for p in perturbations]
+        return super().run(programs, perturbations, swing_start)
+
+
+def test_diverged_trials_fail_and_the_search_goes_on(tmp_path):
+    from batter.world import tx90l
+
+    cfg = SearchConfig(
+        "center", 0.0, trials=12, rollouts=2, batch=4, out=tmp_path, top_k=1, eval_rollouts=2
+    )
+    FlakyEngine.calls = 0
+    r = run_search(cfg, engine=FlakyEngine(rest=tx90l.HOME))
+    trials = r.study.trials
+    diverged = [t for t in trials if t.user_attrs.get("reason") == "diverged"]
+    assert diverged and all(t.state == TrialState.FAIL for t in diverged)
+    assert workers.counted(r.study) == 12  # failed trials were replaced, the budget kept
+
+
+def _study(out, name):
+    return optuna.load_study(study_name=name, storage=open_storage(None, out))
+
+
+@pytest.mark.slow
+def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
+    out = tmp_path / "run"
+    name = "center-tpe-default-r4-s0"
+    cmd = [sys.executable, "-m", "stroke_search.cli", "--target", "center", "--trials", "60"]
+    cmd += ["--rollouts", "4", "--batch", "2", "--out", str(out), "--quiet"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    before = []
+    while time.time() < deadline:
+        time.sleep(0.5)
+        if (out / JOURNAL_NAME).exists():
+            before = _study(out, name).get_trials(states=(TrialState.COMPLETE,))
+            if len(before) >= 8:
+                break
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    assert len(before) >= 8, "the search made too little progress to test a kill"
+    killed = _study(out, name)
+    done = {t.number: (t.value, t.params) for t in killed.get_trials(states=(TrialState.COMPLETE,))}
+    assert len(done) < 60
+    # Nothing a reader could load is half-written: every JSON there parses.
+    for f in out.rglob("*.json"):
+        json.loads(f.read_text())
+    r = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    study = _study(out, name)
+    after = {t.number: (t.value, t.params) for t in study.get_trials(states=(TrialState.COMPLETE,))}
+    assert all(after[n] == v for n, v in done.items())  # no completed trial lost or changed
+    assert workers.counted(study) == 60
+    assert not study.get_trials(states=(TrialState.RUNNING,))
+    lost = [t for t in study.trials if t.state == TrialState.FAIL]
+    assert all(t.user_attrs.get("reason") == "worker lost" for t in lost)
+    assert (out / "strokes" / "search_center.json").is_file()
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_a_torn_journal_line_is_cut_off_and_the_study_survives(tmp_path):
+    storage = open_storage(None, tmp_path)
+    study = optuna.create_study(study_name="s", storage=storage)
+    study.optimize(lambda t: t.suggest_float("x", 0, 1), n_trials=5)
+    with open(tmp_path / JOURNAL_NAME, "ab") as f:
+        f.write(b'{"op_code": 4, "worker_id": "x", "study_id": 0, "datetime_st')  # kill -9 here
+    again = optuna.load_study(study_name="s", storage=open_storage(None, tmp_path))
+    assert len(again.get_trials(states=(TrialState.COMPLETE,))) == 5
+    again.optimize(lambda t: t.suggest_float("x", 0, 1), n_trials=2)
+    third = optuna.load_study(study_name="s", storage=open_storage(None, tmp_path))
+    assert len(third.trials) == 7
+
+
+def test_stale_trials_are_those_of_dead_processes(tmp_path):
+    storage = open_storage(None, tmp_path)
+    study = optuna.create_study(study_name="s", storage=storage)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    mine, theirs = study.ask(), study.ask()
+    mine.set_user_attr(workers.WORKER, workers.this_worker())
+    theirs.set_user_attr(workers.WORKER, {**workers.this_worker(), "pid": dead.pid})
+    assert workers.reclaim_stale(study) == 1
+    states = {t.number: t.state for t in study.trials}
+    assert states == {mine.number: TrialState.RUNNING, theirs.number: TrialState.FAIL}
+
+
+def _clean_sine(n=300):
+    t = np.arange(n) * 0.02
+    return t, 0.4 * np.sin(2 * np.pi * t / 4.0 + 0.3) + 0.1
+
+
+def test_a_fit_that_fails_keeps_the_cached_one(monkeypatch):
+    p = SinePredictor()
+    t, y = _clean_sine()
+    for ti, yi in zip(t, y, strict=True):
+        p.add_point(float(ti), {"g": float(yi)})
+    first = p.fit("g")
+    assert first is not None and first.period == pytest.approx(4.0, rel=0.01)
+
+    def broken(*a, **k):
+        raise RuntimeError("Optimal parameters not found")
+
+    monkeypatch.setattr("batter.predictor.curve_fit", broken)
+    p.add_point(float(t[-1] + 0.3), {"g": 0.0})
+    assert p.fit("g") is first and p.failures == 1
+    assert p.predict(7.0, "g") == pytest.approx(float(first(7.0)))
+
+
+def test_a_fit_that_runs_long_is_abandoned_at_its_deadline(monkeypatch):
+    import batter.predictor as pred
+
+    p = SinePredictor(deadline=0.005)
+    t, y = _clean_sine()
+    for ti, yi in zip(t, y, strict=True):
+        p.add_point(float(ti), {"g": float(yi)})
+    first = p.fit("g")
+    slow_sine = pred._sine
+
+    def slow(*args):
+        time.sleep(0.002)  # each evaluation; a whole fit would take 100s of ms
+        return slow_sine(*args)
+
+    monkeypatch.setattr(pred, "_sine", slow)
+    p.add_point(float(t[-1] + 0.3), {"g": 0.0})
+    t0 = time.perf_counter()
+    assert p.fit("g") is first
+    # The deadline plus the one evaluation in progress, plus a scheduler's slack.
+    assert time.perf_counter() - t0 < 0.005 + 0.002 + 0.02
+    assert p.overruns >= 1
+
+
+@pytest.mark.slow
+def test_slow_fits_never_stall_the_control_loop(monkeypatch):
+    """Every third fit made to run long: the 20 ms step never overruns, and the robot goes on
+    predicting from the fits that did finish."""
+    import batter.predictor as pred
+
+    fit = pred.curve_fit
+    calls = [0]
+
+    def sometimes_slow(f, *args, **kwargs):
+        calls[0] += 1
+        if calls[0] % 3:
+            return fit(f, *args, **kwargs)
+
+        def slow(*a):
+            time.sleep(0.001)
+            return f(*a)
+
+        return fit(slow, *args, **kwargs)
+
+    monkeypatch.setattr(pred, "curve_fit", sometimes_slow)
+    level = get_level("hard")
+    robot = Robot(load_dir(), level)
+    game = Game(level, robot, seed=0)
+    for _ in range(1000):  # 20 s: fits run from 1.5 s of history on
+        game.step()
+    times = np.array(game._compute)
+    assert robot.predictor.overruns > 0
+    assert times.max() < 0.020, f"slowest step {times.max() * 1e3:.1f} ms"
+    assert len(robot.predictor.fits) == 3  # every goalie has a fit to predict with
+    assert game.referee.goals > 0
