@@ -64,6 +64,13 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
             raise BatterError(f"journal {path} is not a readable study journal: {e}") from None
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
         raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
+    if url.startswith("postgresql"):
+        try:
+            import psycopg  # noqa: F401  (SQLAlchemy's default driver for postgresql://)
+        except ImportError:
+            raise BatterError(
+                "a PostgreSQL storage needs the psycopg driver: pip install -e '.[postgres]'"
+            ) from None
     last: Exception | None = None
     for attempt in range(3):
         try:

@@ -220,7 +220,11 @@ def test_two_workers_share_one_study(tmp_path):
         _, err = p.communicate(timeout=300)
         assert p.returncode == 0, err
     study = optuna.load_study(study_name="center-tpe-default-r2-s0", storage=url)
-    # Each worker asks at most one batch past the shared count it last saw.
-    assert 16 <= len(study.trials) <= 16 + 4
+    # Exactly the budget finished; a trial asked past it is failed as over budget at once.
+    from stroke_search import workers
+
+    assert workers.counted(study) == 16
+    extra = [t for t in study.trials if t.state == optuna.trial.TrialState.FAIL]
+    assert all(t.user_attrs.get("reason") == "over budget" for t in extra)
     numbers = sorted(t.number for t in study.trials)
     assert numbers == list(range(len(numbers)))

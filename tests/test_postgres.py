@@ -1,0 +1,44 @@
+"""Several batter-search workers on one study through a real PostgreSQL server."""
+
+import subprocess
+import sys
+
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from stroke_search import workers
+from postgres import binaries, server
+
+pytestmark = pytest.mark.skipif(
+    binaries() is None, reason="needs Debian's postgresql (the README's test command installs it)"
+)
+
+
+@pytest.mark.slow
+def test_three_workers_share_one_study_and_its_budget(tmp_path):
+    with server() as url:
+        args = [sys.executable, "-m", "stroke_search.cli", "--target", "left", "--trials", "30"]
+        args += ["--rollouts", "2", "--batch", "3", "--storage", url, "--resume", "--quiet"]
+        procs = [
+            subprocess.Popen(
+                [*args, "--out", str(tmp_path / f"w{k}")],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for k in range(3)
+        ]
+        for p in procs:
+            _, err = p.communicate(timeout=600)
+            assert p.returncode == 0, err
+        study = optuna.load_study(study_name="left-tpe-default-r2-s0", storage=url)
+        trials = study.trials
+        # Exactly the budget, however the workers interleaved; nothing left running.
+        assert workers.counted(study) == 30
+        assert not [t for t in trials if t.state in workers.IN_FLIGHT]
+        extra = [t for t in trials if t.state == TrialState.FAIL]
+        assert all(t.user_attrs.get("reason") == "over budget" for t in extra)
+        pids = {t.user_attrs[workers.WORKER]["pid"] for t in trials}
+        assert pids == {p.pid for p in procs}  # all three did work
+        assert sorted(t.number for t in trials) == list(range(len(trials)))
