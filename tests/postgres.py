@@ -54,9 +54,20 @@ def server() -> Iterator[str]:
 
     run(str(bin_dir / "initdb"), "-D", str(data), "-A", "trust", "-U", "postgres")
     opts = f"-p {port} -k {data} -c listen_addresses=127.0.0.1 -c max_connections=50"
-    run(str(bin_dir / "pg_ctl"), "-D", str(data), "-o", opts, "-l", str(data / "log"), "-w", "start")
+    run(
+        str(bin_dir / "pg_ctl"), "-D", str(data), "-o", opts, "-l", str(data / "log"), "-w", "start"
+    )
     try:
-        run(str(bin_dir / "createdb"), "-h", "127.0.0.1", "-p", str(port), "-U", "postgres", "batter")
+        run(
+            str(bin_dir / "createdb"),
+            "-h",
+            "127.0.0.1",
+            "-p",
+            str(port),
+            "-U",
+            "postgres",
+            "batter",
+        )
         yield f"postgresql://postgres@127.0.0.1:{port}/batter"
     finally:
         subprocess.run(

@@ -112,6 +112,8 @@ def test_sqlite_storage_and_other_samplers(tmp_path):
         (["--target", "nowhere"], "unknown target"),
         (["--target", "3.0"], "outside the goal"),
         (["--target", "left", "--trials", "0"], "at least 1"),
+        (["--target", "left", "--trials", "-5"], "negative"),
+        (["--target", "left", "--rollouts", "0"], "at least 1"),
         (["--target", "left", "--noise", "loud"], "noise preset"),
         (["--target", "left", "--sampler", "grid"], "sampler"),
         (
@@ -134,6 +136,18 @@ def test_bad_input(tmp_path, args, message):
         and len(r.stderr.strip().splitlines()) == 1
         and "Traceback" not in r.stderr
     )
+
+
+def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, capsys):
+    """Swings that start 3 m from the ball: IK fails for every trial."""
+    from stroke_search.candidates import RANGES
+
+    monkeypatch.setitem(RANGES, "before", (3.0, 3.5))
+    code = main(["--target", "left", *TINY, "--out", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "no stroke reaches target left" in err[0] and "8 trials" in err[0]
+    assert not (tmp_path / "o" / "strokes").exists()
 
 
 def test_targets():
