@@ -84,26 +84,38 @@ class Chooser:
         self.t_cross = np.array([[t.crossing(x).t for x in GOALIE_X] for t in s])
         self.t_std = np.array([[t.crossing(x).t_std for x in GOALIE_X] for t in s])
         self.y_std = np.array([[t.crossing(x).y_std for x in GOALIE_X] for t in s])
+        self.table_y, self.table_y_std = self.line_y.copy(), self.y_std.copy()
         # Ball speed along x between the first and last goalie line; constant enough to time
         # the chase zone and the passage through each box.
         span = GOALIE_X[-1] - GOALIE_X[0]
         self.vx = span / np.maximum(self.t_cross[:, -1] - self.t_cross[:, 0], 1e-3)
         self.zone_start = self.t_cross - CHASE_RANGE / self.vx[:, None]
         passage = (GOALIE_SIZE[0] + 2 * BALL_RADIUS) / self.vx[:, None]
-        self.window = passage + sigma_k * self.t_std
-        """Half-width of the time around each crossing over which the box must stay clear (s)."""
+        self.passage = passage
+        """Half-width of the time a ball takes to pass a box (s)."""
 
-    def evaluate(self, t: float, sine: SineModel, offset_now: np.ndarray) -> list[Shot]:
-        """A Shot per stroke, for a decision at ``t``."""
+    def learned(self, bias: np.ndarray, spread: np.ndarray) -> None:
+        """Use what the robot learned of its strokes in this game: each stroke's crossing y
+        becomes the table's plus ``bias``, its spread ``spread`` (both (strokes, 3), m)."""
+        self.line_y = self.table_y + bias
+        self.y_std = spread
+
+    def evaluate(
+        self, t: float, sine: SineModel, offset_now: np.ndarray, caution: float = 1.0
+    ) -> list[Shot]:
+        """A Shot per stroke, for a decision at ``t``. ``caution`` (0..1) scales how many
+        spreads of the table are counted against a shot: 1 is ``sigma_k``, 0 trusts the mean."""
         ns = len(self.strokes)
+        k = self.sigma_k * caution
         at_cross = self.chase_offsets(t, sine, offset_now)
         tc = t + self.t_cross
+        window = self.passage + k * self.t_std
         worst = np.full((ns, 3), np.inf)
         for sgn in (-1.0, 0.0, 1.0):
-            ts = tc + sgn * self.window
+            ts = tc + sgn * window
             corner = np.column_stack([sine(i, ts[:, i]) for i in range(3)]) + at_cross
             worst = np.minimum(worst, _gap(self.line_y, corner, corner + GOALIE_SIZE[1]))
-        clear = worst - BALL_RADIUS - self.sigma_k * self.y_std
+        clear = worst - BALL_RADIUS - k * self.y_std
         clear = np.where(np.isfinite(clear), clear, -np.inf)
         pred = np.column_stack([sine(i, tc[:, i]) for i in range(3)]) + at_cross
         return [
@@ -143,9 +155,11 @@ class Chooser:
             at_cross = np.where(before, offset, at_cross)
         return at_cross
 
-    def choose(self, t: float, sine: SineModel, offset_now: np.ndarray) -> Shot | None:
+    def choose(
+        self, t: float, sine: SineModel, offset_now: np.ndarray, caution: float = 1.0
+    ) -> Shot | None:
         """The stroke with the largest least clearance, if that clears ``threshold``."""
-        shots = self.evaluate(t, sine, offset_now)
+        shots = self.evaluate(t, sine, offset_now, caution)
         best = max(shots, key=lambda s: s.clearance)
         return best if best.clearance > self.threshold else None
 

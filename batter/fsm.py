@@ -27,10 +27,32 @@ import numpy as np
 from batter.chooser import Chooser, Shot
 from batter.control import Observation, Setpoint
 from batter.estimator import Estimate, StateEstimator
+from batter.learner import Observation as BallTrack
+from batter.learner import StrokeLearner
 from batter.motion import MotionQueue, Segment
 from batter.predictor import SinePredictor
 from batter.strokes import StrokeTable
 from batter.world.levels import Level
+from batter.world.model import CONTROL_DT, GOALIE_X
+from batter.world.referee import MAX_BALLS
+
+READY_WAIT = 0.2
+"""The estimator's 10 still frames before a respawned ball counts as ready (s)."""
+
+
+def shot_cycle(strokes: Sequence[StrokeTable]) -> float:
+    """Median time from a decision until the next ball can be ready (s): the ball's time to
+    the goal line, the recovery after it, and the estimator's wait for a resting ball."""
+    times = []
+    for s in strokes:
+        goal = s.crossings[-1].t
+        if not np.isfinite(goal):
+            continue
+        swing_end = s.setup_time + (s.frames["stroke"] + s.frames["pre_recover"]) * CONTROL_DT
+        recover = s.frames["recover"] * CONTROL_DT
+        times.append(max(goal, swing_end + recover) + READY_WAIT)
+    return float(np.median(times)) if times else 3.0
+
 
 STATES = ("precycle", "waiting", "pre_stroke", "stroke", "pre_recover", "recover", "user")
 
@@ -58,6 +80,12 @@ class RobotConfig:
     trust_fraction: float = 0.5
     """A sine fit is trusted for shooting once its history spans this fraction of its period."""
     precycle_frames: int = 25
+    learn_strokes: bool = True
+    """Learn each stroke's bias in this game from the camera's view of its balls."""
+    relaxed_slack: float = 1.5
+    """Urgency: with at least this many shot cycles of time left per ball not yet played, every
+    shot is judged with full caution (``sigma_k`` spreads); with one cycle or less, on its mean
+    path alone; linearly in between (cycles)."""
 
 
 @dataclass
@@ -102,6 +130,10 @@ class Robot:
         self.transitions: list[tuple[float, str]] = []
         """(time (s), state entered), in order."""
         self._t = 0.0
+        self.cycle = shot_cycle(self.strokes)
+        self.learner = StrokeLearner(self.chooser.strokes)
+        self._track: BallTrack | None = None
+        """Time one shot takes from decision until the next ball can be ready (s)."""
         self._zone_start: float | None = None
         self._clean_after = 0.0
 
@@ -117,6 +149,7 @@ class Robot:
         est = self.estimator.update(obs.t, obs.blobs)
         self.last_estimate = est
         self._learn(est)
+        self._watch_ball(est)
         if not self._started:
             self._started = True
             self.queue.push(Segment(obs.q, self.rest, self.config.precycle_frames, "precycle"))
@@ -194,6 +227,9 @@ class Robot:
                 self._goto("precycle")
                 return
         self.queue.push(self._pending[0])
+        self._finish_track()
+        assert self._shot is not None
+        self._track = BallTrack(self._shot.stroke)
         self._goto("stroke")
 
     def _on_stroke(self, obs: Observation, est: Estimate) -> None:
@@ -228,6 +264,21 @@ class Robot:
         qd_tol = self.config.qd_tol * (10 if loose else 1)
         err = np.abs(obs.q - self.queue.target)
         return bool(np.all(err < tol) and np.all(np.abs(obs.qd) < qd_tol))
+
+    def _watch_ball(self, est: Estimate) -> None:
+        """Follow the last shot's ball, and learn from it once it is over."""
+        if self._track is None:
+            return
+        if self._track.ended or (est.ball_ready and self._track.xs):
+            self._finish_track()  # blocked, turned back, or a new ball rests at the start
+        elif est.ball is not None and est.ball[0] > GOALIE_X[0] - 0.5:
+            self._track.add(float(est.ball[0]), float(est.ball[1]))
+
+    def _finish_track(self) -> None:
+        if self._track is not None and self.config.learn_strokes:
+            self.learner.learn(self._track)
+            self.chooser.learned(*self.learner.corrections())
+        self._track = None
 
     def _learn(self, est: Estimate) -> None:
         """Feed the goalie fits with samples that can hold no chase offset.
@@ -283,4 +334,19 @@ class Robot:
                 return None
             if self.predictor.span(f"goalie{i + 1}") < self.config.trust_fraction * fit.period:
                 return None  # too little of a period seen to extrapolate seconds ahead
-        return self.chooser.choose(t, self.sine_model, self._offsets())
+        return self.chooser.choose(t, self.sine_model, self._offsets(), self.caution(t))
+
+    def caution(self, t: float) -> float:
+        """How much of a stroke's spread counts against a shot now (0..1).
+
+        Ten balls in the level's time: a robot that waits for certain holes while time runs
+        out scores nothing with the balls it never plays. So when the time left per ball
+        shrinks below ``relaxed_slack`` shot cycles, the spread counts for less, down to
+        nothing at one cycle per ball, where a shot at the mean path beats no shot.
+        """
+        left = MAX_BALLS - sum(s.swung for s in self.shots)
+        if left <= 0:
+            return 1.0
+        slack = (self.level.time_limit - t) / left / self.cycle
+        lo, hi = 1.0, self.config.relaxed_slack
+        return float(np.clip((slack - lo) / (hi - lo), 0.0, 1.0)) if hi > lo else 1.0

@@ -1,6 +1,6 @@
 """Performance figures, one ``name: value unit`` line each.
 
-    python benchmarks/run.py [--only NAME,...] [--skip-search]
+    python benchmarks/run.py [--only world,robot,rollout,ik,report,search,challenges]
 
 Machines here are shared and noisy, so every rate comes with a baseline measured in the same
 run: raw ``mj_step`` throughput of the same model.
@@ -143,7 +143,9 @@ def bench_ik() -> None:
     emit("ik_per_solve_feasible_candidates", ok_s / max(ok_n, 1) * 1e3, "ms")
 
 
-def _search(trials: int, rollouts: int, sampler: str = "tpe", seed: int = 0) -> tuple[float, float]:
+def _search(
+    trials: int, rollouts: int, sampler: str = "tpe", seed: int = 0, noise: str = "default"
+) -> tuple[float, float]:
     """(seconds, best cost) of a search in a temporary folder."""
     import tempfile
     from pathlib import Path
@@ -154,7 +156,9 @@ def _search(trials: int, rollouts: int, sampler: str = "tpe", seed: int = 0) -> 
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = SearchConfig("left", 0.6, trials, rollouts, sampler=sampler, seed=seed, out=Path(tmp))
+        cfg = SearchConfig(
+            "left", 0.6, trials, rollouts, noise=noise, sampler=sampler, seed=seed, out=Path(tmp)
+        )
         r = run_search(cfg)
         best = min(t.value for t in r.study.trials if t.value is not None)
         return r.seconds, best
@@ -170,6 +174,32 @@ def bench_search() -> None:
     for sampler in ("tpe", "random"):
         costs = [_search(200, 16, sampler, seed)[1] for seed in (0, 1)]
         emit(f"best_cost_200x16_{sampler}", float(np.mean(costs)), "cost")
+
+
+def bench_challenges() -> None:
+    """What each challenge costs in speed, against the plain game in the same run."""
+    from batter.strokes import default_dir
+    from batter.world.challenges import CHALLENGES
+
+    level = get_level("hard")
+
+    def rate(name: str) -> float:
+        tables = load_dir(default_dir(name))
+        r = Game(level, Robot(tables, level), seed=0, challenge=CHALLENGES[name]).run()
+        return r.sim_time / r.wall_time
+
+    plain = best_of(2, lambda: rate("none"))
+    emit("game_robot_hard_realtime_plain", plain, "x")
+    for name in ("camera", "encoders", "ground", "all"):
+        emit(
+            f"game_robot_hard_realtime_{name}_vs_plain",
+            best_of(2, lambda n=name: rate(n)) / plain,
+            "ratio",
+        )
+    flat_s = _search(100, 32)[0]
+    ground_s = _search(100, 32, noise="ground")[0]
+    emit("search_left_100x32_default", flat_s, "s")
+    emit("search_left_100x32_ground_vs_default", ground_s / flat_s, "ratio")
 
 
 def bench_report() -> None:
@@ -213,6 +243,7 @@ BENCHES: dict[str, Callable[[], None]] = {
     "ik": bench_ik,
     "report": bench_report,
     "search": bench_search,
+    "challenges": bench_challenges,
 }
 
 

@@ -6,9 +6,9 @@ import sys
 import optuna
 import pytest
 from optuna.trial import TrialState
+from postgres import binaries, server
 
 from stroke_search import workers
-from postgres import binaries, server
 
 pytestmark = pytest.mark.skipif(
     binaries() is None, reason="needs Debian's postgresql (the README's test command installs it)"

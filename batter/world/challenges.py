@@ -124,8 +124,8 @@ class Draw:
 
 
 CAMERA = {"camera_bias_px": (2.0, 1.5), "camera_tail_px": 0.5}
-ENCODERS = {"encoder_offset": 0.02}
-GROUND = {"ground_tilt_deg": 1.0, "ground_bump_height": 0.02}
+ENCODERS = {"encoder_offset": 0.01}
+GROUND = {"ground_tilt_deg": 0.5, "ground_bump_height": 0.015}
 
 CHALLENGES = {
     c.name: c
@@ -138,10 +138,11 @@ CHALLENGES = {
     )
 }
 """Named challenges. What they do: a 2 px bias moves a goalie's estimate by 4 to 6 cm, and
-the 2-dof tails put one edge in twenty more than 2 px off; 20 mrad of encoder offset turns
-the paddle by up to a degree and shifts a stroke's goal-line crossing by tens of centimetres;
-a 1 degree slope drifts a ball 10 to 20 cm over its 2 s to the goal, and 2 cm bumps deflect
-it by as much again."""
+the 2-dof tails put about one edge in twenty more than 2 px off; 10 mrad of encoder offset per
+joint (five times the search's default noise) moves a stroke's goalie-line crossings by
+several centimetres; a 0.5 degree slope drifts a ball about 10 cm sideways over its 2 s to the
+goal, and 1.5 cm bumps deflect it by as much again. The options of ``batter-play`` set any
+magnitude; the README reports where the robot's limits are."""
 
 
 def get_challenge(name: str) -> Challenge:
