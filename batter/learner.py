@@ -26,7 +26,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from batter.estimator import BALL_REST_Z
 from batter.strokes import StrokeTable
+from batter.world.camera import CAMERA_POS, FOCAL
 from batter.world.model import GOALIE_X
 
 SHOT_SCATTER = 0.03
@@ -38,7 +40,11 @@ MIN_SAMPLES = 5
 REACH_ON = 0.6
 """How far past the last sample (m) the fitted line is trusted."""
 TURN_BACK = 0.3
-"""A ball whose x falls this far below its largest (m) was blocked: the path ends there."""
+"""A ball whose x falls this far below its largest (m), beyond what the camera's depth error
+allows there, was blocked or reset: the path ends there."""
+DEPTH_PER_PX = (CAMERA_POS[0], FOCAL * (CAMERA_POS[2] - BALL_REST_Z))
+"""A floor ball's depth d comes from its row r as d = F h / r, so one pixel of row moves it by
+d^2 / (F h): 0.6 m at the last goalie line. (camera x, F h)."""
 
 
 @dataclass
@@ -55,8 +61,8 @@ class Observation:
     def add(self, x: float, y: float) -> None:
         if self.ended:
             return
-        if self.xs and x < max(self.xs) - TURN_BACK:
-            self.ended = True  # turned back: blocked, or bounced off a post
+        if self.xs and x < max(self.xs) - TURN_BACK - _x_per_px(max(self.xs)):
+            self.ended = True  # turned back: blocked, bounced off a post, or reset
             return
         self.xs.append(x)
         self.ys.append(y)
@@ -82,6 +88,12 @@ class Observation:
             if xk.min() - NEAR <= gx <= xk.max() + REACH_ON:
                 out[i] = float(slope * gx + icept)
         return out
+
+
+def _x_per_px(x: float) -> float:
+    """How far one pixel of row error moves a floor ball's x estimate at x (m)."""
+    cam_x, fh = DEPTH_PER_PX
+    return float((x - cam_x) ** 2 / fh)
 
 
 class StrokeLearner:

@@ -89,10 +89,39 @@ class PlayRecorder:
             ],
             "transitions": [[t, s] for t, s in self.robot.transitions],
             "strokes": {t.name: [c.t for c in t.crossings[:3]] for t in self.robot.strokes},
+            "challenge": self._challenge(),
+            "learned": self._learned(),
         }
         tmp = out / ".play.json.tmp"
         tmp.write_text(json.dumps(play, indent=1))
         tmp.replace(out / "play.json")
+
+
+    def _challenge(self) -> dict[str, Any]:
+        g = self.game
+        return {
+            "name": g.challenge.name,
+            "encoder_offsets_rad": [float(v) for v in g.draw.encoder_offsets],
+            "camera_bias_px": list(g.draw.camera.bias_px),
+            "camera_tail_px": g.draw.camera.tail_px,
+            "ground_tilt_deg": g.draw.terrain.tilt_deg,
+            "bumps": len(g.draw.terrain.bumps),
+            "estimated_camera_bias_px": list(self.robot.estimator.bias),
+        }
+
+    def _learned(self) -> list[dict[str, Any]]:
+        learner = self.robot.learner
+        bias, spread = learner.corrections()
+        return [
+            {
+                "stroke": name,
+                "shots_seen": int(learner.n[j].max()),
+                "bias_m": [float(v) for v in bias[j]],
+                "spread_m": [float(v) for v in spread[j]],
+                "table_spread_m": [float(v) for v in learner.base_std[j]],
+            }
+            for j, name in enumerate(learner.names)
+        ]
 
 
 @dataclass(frozen=True)
@@ -196,6 +225,29 @@ def shot_rows(play: dict[str, Any], t: np.ndarray, true_y: np.ndarray) -> list[d
     return rows
 
 
+def _challenge_html(play: dict[str, Any]) -> str:
+    """The challenge the game was played under and what the robot learned of its strokes."""
+    ch = play.get("challenge")
+    if not ch:
+        return ""
+    enc = ", ".join(f"{1e3 * v:+.1f}" for v in ch["encoder_offsets_rad"])
+    rows = "".join(
+        f"<tr><td>{html.escape(r['stroke'])}</td><td>{r['shots_seen']}</td>"
+        f"<td>{', '.join(f'{100 * v:+.1f}' for v in r['bias_m'])}</td>"
+        f"<td>{', '.join(f'{100 * v:.1f}' for v in r['table_spread_m'])} &rarr; "
+        f"{', '.join(f'{100 * v:.1f}' for v in r['spread_m'])}</td></tr>"
+        for r in play.get("learned", [])
+    )
+    bx, by = ch["camera_bias_px"]
+    ex, ey = ch["estimated_camera_bias_px"]
+    return f"""<h2>Challenge: {html.escape(ch["name"])}</h2>
+<p>Encoder offsets (mrad): {enc}. Camera bias ({bx:.2f}, {by:.2f}) px, tails {ch["camera_tail_px"]} px;
+the robot estimated ({ex:.2f}, {ey:.2f}) px. Ground: {ch["ground_tilt_deg"]}&deg; slope, {ch["bumps"]} bumps.</p>
+<h3>What the robot learned of its strokes</h3>
+<table><tr><th>stroke</th><th>shots seen</th><th>bias at the goalie lines (cm)</th>
+<th>spread, table &rarr; now (cm)</th></tr>{rows}</table>"""
+
+
 def build_play_report(out: Path) -> Path:
     out = Path(out)
     if not (out / "play.json").is_file():
@@ -235,6 +287,7 @@ def build_play_report(out: Path) -> Path:
 <h2>Shots</h2><table><tr><th>t (s)</th><th>stroke</th><th>clearance (m)</th><th>per goalie (m)</th>
 <th>goalie y at crossing, predicted vs true (m)</th><th>swung</th></tr>{shots}</table>
 <h2>Penalties (points)</h2><table>{pen_rows}</table>
+{_challenge_html(play)}
 """
     write_page(
         out / "index.html", f"Game: {play['level']} ({play['rules']}), seed {play['seed']}", body

@@ -26,9 +26,11 @@ def test_crossings_from_a_noisy_straight_path():
 
 def test_a_ball_that_turns_back_ends_its_path():
     o = Observation("s")
-    for x in (1.5, 1.8, 2.0, 1.6, 2.5):
+    # At x = 2 one pixel of row moves a floor ball's x by 3.5^2 / (160 * 0.1725) = 0.44 m:
+    # 1.6 is within the camera's error of 2.0, 0.9 is not.
+    for x in (1.5, 1.8, 2.0, 1.6, 0.9, 2.5):
         o.add(x, 0.0)
-    assert o.ended and o.xs == [1.5, 1.8, 2.0]
+    assert o.ended and o.xs == [1.5, 1.8, 2.0, 1.6]
 
 
 def test_too_few_samples_measure_nothing():
