@@ -15,6 +15,7 @@ import optuna
 
 from batter.cli import ArgumentParser, non_negative_int, positive_int, run
 from batter.errors import BatterError, choose
+from batter.strokes import load
 from stroke_search.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
 from stroke_search.figures import draw_fan, fan_data
 from stroke_search.measure import StrokeSpec, measure
@@ -26,6 +27,7 @@ from stroke_search.search import (
     SearchResult,
     parse_target,
     run_search,
+    warm_start_params,
     write_json,
     write_outputs,
 )
@@ -55,6 +57,14 @@ def parser() -> ArgumentParser:
     ap.add_argument("--batch", type=positive_int, default=8, help="trials per batched rollout call")
     ap.add_argument(
         "--rest", default="home", help="rest pose of the strokes: home (default) or ready"
+    )
+    ap.add_argument(
+        "--warm-start",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="TABLE",
+        help="a stroke table whose search parameters a new study tries first (repeatable)",
     )
     ap.add_argument("--quiet", action="store_true")
     return ap
@@ -99,6 +109,7 @@ def search(argv: list[str] | None) -> int:
         out,
         a.batch,
         rest=a.rest,
+        warm_start=tuple(warm_start_params(load(p)) for p in a.warm_start),
     )
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", cfg.to_json())

@@ -73,6 +73,8 @@ class SearchConfig:
     """Rollouts of the final, independent measurement of the top candidates."""
     rest: str = "home"
     """Rest pose the strokes start from and return to: 'home' or 'ready' (see RESTS)."""
+    warm_start: tuple[dict[str, float], ...] = ()
+    """Stroke parameters tried first in a new study (from earlier winners' tables)."""
 
     @property
     def study_name(self) -> str:
@@ -115,6 +117,14 @@ def write_json(path: Path, data: object) -> None:
         raise
 
 
+def warm_start_params(table: StrokeTable) -> dict[str, float]:
+    """The search parameters a table's stroke was found with, to start another search from."""
+    params = table.provenance.get("params")
+    if not isinstance(params, dict) or set(params) != set(distributions()):
+        raise BatterError(f"stroke table {table.name!r} records no search parameters to start from")
+    return {k: float(v) for k, v in params.items()}
+
+
 def params_of(trial: optuna.trial.FrozenTrial | optuna.Trial) -> StrokeParams:
     p = dict(trial.params)
     p["frames"] = int(p["frames"])
@@ -137,6 +147,9 @@ def run_search(
     builder = CandidateBuilder(rest)
     perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
     dists = distributions()
+    if cfg.warm_start and not study.trials:
+        for params in cfg.warm_start:
+            study.enqueue_trial(dict(params), skip_if_exists=True)
     ik_time, ik_solves, feasible = 0.0, 0, 0
     t0 = time.perf_counter()
     interrupted = False

@@ -39,6 +39,11 @@ def ship(argv: list[str] | None) -> int:
     ap.add_argument("--targets", nargs="+", default=list(SHIPPED_TARGETS))
     ap.add_argument("--noise", default="default", help="noise preset of searches and tables")
     ap.add_argument(
+        "--warm-start",
+        type=Path,
+        help="a stroke directory whose search_<target>.json each search tries first",
+    )
+    ap.add_argument(
         "--rest",
         default="home",
         help="rest pose the searches start from: home (then moved to ready) or ready",
@@ -50,8 +55,12 @@ def ship(argv: list[str] | None) -> int:
         out = a.runs / name
         if out.exists():
             shutil.rmtree(out)
+        warm = []
+        if a.warm_start is not None:
+            warm = ["--warm-start", str(a.warm_start / f"search_{name}.json")]
         code = search_main(
             [
+                *warm,
                 "--target",
                 target,
                 "--trials",
