@@ -150,6 +150,25 @@ def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, ca
     assert not (tmp_path / "o" / "strokes").exists()
 
 
+def test_warm_start_tries_the_given_stroke_first(tmp_path):
+    from batter.strokes import DEFAULT_DIR
+    from stroke_search.search import warm_start_params
+
+    params = warm_start_params(load(DEFAULT_DIR / "search_center.json"))
+    out = tmp_path / "w"
+    code = main(
+        ["--target", "center", *TINY, "--out", str(out), "--quiet"]
+        + ["--warm-start", str(DEFAULT_DIR / "search_center.json")]
+    )
+    assert code == 0
+    first = trial_params(out, "center-tpe-default-r4-s0")[0]
+    assert first[0] == 0 and first[2] == pytest.approx(params)
+    with pytest.raises(Exception, match="records no search parameters"):
+        from stroke_search.remeasure_hand import HAND_DIR
+
+        warm_start_params(load(HAND_DIR / "hand_center.json"))
+
+
 def test_targets():
     assert parse_target("left") == ("left", 0.6)
     assert parse_target("-0.35") == ("y-0.35", -0.35)
