@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from batter.atomic import replacing, save_figure
 from batter.errors import BatterError
 from batter.fsm import STATES, Robot
 from batter.htmlpage import write_page
@@ -49,14 +50,15 @@ class PlayRecorder:
 
     def save(self, out: Path, result: GameResult) -> None:
         out.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(
-            out / "steps.npz",
-            t=np.array(self.t),
-            true_y=np.array(self.true_y),
-            pred_y=np.array(self.pred_y),
-            state=np.array(self.state),
-            horizon=np.array(self.horizon),
-        )
+        with replacing(out / "steps.npz") as tmp:
+            np.savez_compressed(
+                tmp,
+                t=np.array(self.t),
+                true_y=np.array(self.true_y),
+                pred_y=np.array(self.pred_y),
+                state=np.array(self.state),
+                horizon=np.array(self.horizon),
+            )
         play = {
             "level": result.level.name,
             "rules": result.level.rules,
@@ -95,7 +97,6 @@ class PlayRecorder:
         tmp = out / ".play.json.tmp"
         tmp.write_text(json.dumps(play, indent=1))
         tmp.replace(out / "play.json")
-
 
     def _challenge(self) -> dict[str, Any]:
         g = self.game
@@ -190,7 +191,7 @@ def draw_timeline(spans: list[Span], balls: list[dict[str, Any]], path: Path) ->
     ax.set_xlabel("time (s)")
     ax.set_title("FSM states; green: goal, red: other outcomes")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -205,7 +206,7 @@ def draw_prediction(data: PredictionData, path: Path, horizon: float) -> Path:
     axes[0].legend(fontsize=8, loc="upper left")
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 

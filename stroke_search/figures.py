@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from batter.atomic import save_figure
 from batter.world.model import BALL_START, FLOOR_HALF, GOAL_LINE_X, GOALIE_X
 from stroke_search.rollout import RolloutResult
 
@@ -66,6 +67,6 @@ def draw_fan(data: FanData, path: Path, title: str = "") -> Path:
     ax.set_title(title or "ball paths from above")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return path

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import optuna
 
+from batter.atomic import save_figure
 from batter.errors import BatterError
 from batter.htmlpage import write_page
 from stroke_search.artifacts import FILM, RESULTS, load_film, load_results
@@ -62,7 +63,7 @@ def draw_crossings(data: CrossingData, path: Path) -> Path:
     axes[0].set_ylabel("rollouts")
     axes[-1].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -144,7 +145,7 @@ def draw_optuna(study: optuna.Study, out: Path) -> list[Path]:
             fig.set_dpi(FIG_DPI)
             fig.tight_layout()
             p = out / f"{name}.png"
-            fig.savefig(p)
+            save_figure(fig, p)
             plt.close(fig)
             paths.append(p)
     return paths
