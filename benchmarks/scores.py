@@ -23,16 +23,27 @@ import numpy as np
 
 from batter.fsm import Robot
 from batter.strokes import default_dir, load_dir
-from batter.world.challenges import get_challenge
+from batter.world.challenges import Challenge, get_challenge
 from batter.world.game import Game
 from batter.world.levels import get_level
+
+
+def challenge_of(spec: str) -> Challenge:
+    """``name`` or ``name@field=value@field=value``: a named challenge with other magnitudes
+    (for instance ``encoders@encoder_offset=0.02`` or ``camera@camera_bias_px=4/2``)."""
+    name, *changes = spec.split("@")
+    values = {}
+    for c in changes:
+        k, v = c.split("=", 1)
+        values[k] = tuple(float(x) for x in v.split("/")) if "/" in v else float(v)
+    return get_challenge(name).with_overrides(**values)
 
 
 def one_game(job: tuple[str, str, str, str, int]) -> tuple[float, float, list[str]]:
     strokes, rules, level_name, challenge, seed = job
     level = get_level(level_name, rules)
     r = Game(
-        level, Robot(load_dir(strokes), level), seed=seed, challenge=get_challenge(challenge)
+        level, Robot(load_dir(strokes), level), seed=seed, challenge=challenge_of(challenge)
     ).run()
     return (
         r.score,
@@ -62,7 +73,8 @@ def main() -> int:
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     with ProcessPoolExecutor(a.jobs) as pool:
         for challenge in a.challenges.split(","):
-            strokes = per.get(challenge, plain or str(default_dir(challenge)))
+            base = challenge.split("@", 1)[0]
+            strokes = per.get(challenge, plain or str(default_dir(base)))
             for rules in a.rules.split(","):
                 for name in a.levels.split(","):
                     jobs = [(strokes, rules, name, challenge, s) for s in range(lo, hi)]
