@@ -82,7 +82,7 @@ class RobotConfig:
     precycle_frames: int = 25
     learn_strokes: bool = True
     """Learn each stroke's bias in this game from the camera's view of its balls."""
-    relaxed_slack: float = 1.5
+    relaxed_slack: float = 2.0
     """Urgency: with at least this many shot cycles of time left per ball not yet played, every
     shot is judged with full caution (``sigma_k`` spreads); with one cycle or less, on its mean
     path alone; linearly in between (cycles)."""

@@ -70,10 +70,10 @@ def test_urgency_relaxes_caution_as_time_runs_out():
     robot = Robot(load_dir(), level)
     c = robot.cycle
     assert c == pytest.approx(shot_cycle(robot.strokes)) and 1.0 < c < 3.0
-    assert robot.caution(0.0) == 1.0  # 4 s a ball is more than 1.5 cycles
+    assert robot.caution(0.0) == 1.0  # 4 s a ball is more than 2 cycles
     # 10 balls left with 10 cycles of time: one cycle each, no caution left.
     assert robot.caution(level.time_limit - 10 * c) == pytest.approx(0.0)
-    assert robot.caution(level.time_limit - 12.5 * c) == pytest.approx(0.5)
+    assert robot.caution(level.time_limit - 15 * c) == pytest.approx(0.5)
 
 
 @pytest.mark.slow
