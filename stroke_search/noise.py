@@ -19,8 +19,8 @@ magnitudes of ``batter.world.challenges``:
 |----------|-----------------------------------------------------------------------------------|
 | camera   | nothing: a stroke is open loop, the camera changes no stroke's physics; the robot |
 |          | meets a biased, heavy-tailed camera in its estimator (self-calibration, trimming) |
-| encoders | encoder offsets up to 20 mrad per joint instead of 2                              |
-| ground   | a terrain per rollout: 1 degree of slope off the ball's pad, bumps up to 2 cm     |
+| encoders | encoder offsets up to 10 mrad per joint instead of 2                              |
+| ground   | a terrain per rollout: 0.5 degree of slope off the ball's pad, bumps up to 1.5 cm |
 | all      | encoders and ground together                                                      |
 """
 
