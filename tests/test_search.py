@@ -156,10 +156,8 @@ def test_warm_start_tries_the_given_stroke_first(tmp_path):
 
     params = warm_start_params(load(DEFAULT_DIR / "search_center.json"))
     out = tmp_path / "w"
-    code = main(
-        ["--target", "center", *TINY, "--out", str(out), "--quiet"]
-        + ["--warm-start", str(DEFAULT_DIR / "search_center.json")]
-    )
+    warm = ["--warm-start", str(DEFAULT_DIR / "search_center.json")]
+    code = main(["--target", "center", *TINY, "--out", str(out), "--quiet", *warm])
     assert code == 0
     first = trial_params(out, "center-tpe-default-r4-s0")[0]
     assert first[0] == 0 and first[2] == pytest.approx(params)
