@@ -13,7 +13,8 @@ from batter.estimator import StateEstimator, goalie_y
 from batter.world import terrain as ground
 from batter.world import tx90l
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, detect
-from batter.world.challenges import CHALLENGES, CameraNoise, Challenge
+from batter.world.camera import CameraNoise
+from batter.world.challenges import CHALLENGES, Challenge
 from batter.world.game import _EXTENTS, Game
 from batter.world.levels import get_level
 from batter.world.model import BALL_START, GOALIE_X, SceneIndex, compile_spec, scene_spec
@@ -195,3 +196,26 @@ def test_a_game_under_every_challenge_replays_bit_for_bit():
         results.append((r.score, [(b.outcome, b.t_end) for b in r.balls], g.data.qpos.copy()))
     assert results[0][0] == results[1][0] and results[0][1] == results[1][1]
     assert np.array_equal(results[0][2], results[1][2])
+
+
+def test_a_search_on_uneven_ground_replays_with_its_seed(tmp_path):
+    """Terrains are drawn from the search's seed: the same seed, the same trials and costs."""
+    from stroke_search.search import SearchConfig, run_search
+
+    runs = []
+    for k in range(2):
+        cfg = SearchConfig(
+            "center",
+            0.0,
+            trials=6,
+            rollouts=3,
+            noise="ground",
+            batch=3,
+            out=tmp_path / f"r{k}",
+            top_k=1,
+            eval_rollouts=3,
+        )
+        r = run_search(cfg)
+        runs.append([(t.params, t.value) for t in r.study.trials])
+    assert runs[0] == runs[1]
+    assert any(v is not None for _, v in runs[0])

@@ -16,11 +16,10 @@ that sensor; an occluding camera would be a different game.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-
-from batter.world.challenges import CameraNoise
 
 CAMERA_POS = np.array([-1.5, -0.5, 0.25])
 """Camera focal point in the world (m)."""
@@ -37,6 +36,22 @@ PIXEL_ERROR = 0.5
 
 BALL_COLOUR = (1.0, 0.0, 0.0)
 GOALIE_COLOURS = ((1.0, 0.5, 0.0), (1.0, 1.0, 0.0), (0.5, 1.0, 0.0))
+
+
+@dataclass(frozen=True)
+class CameraNoise:
+    """What the camera adds to each blob edge beyond the original uniform +-0.5 px."""
+
+    bias_px: tuple[float, float] = (0.0, 0.0)
+    """Constant offset of image x and y (px)."""
+    tail_px: float = 0.0
+    """Scale of the Student-t noise on each edge (px); 0 for none."""
+    tail_df: float = 2.0
+    """Degrees of freedom of that noise: 2 has a finite mean and an infinite variance."""
+
+    @property
+    def active(self) -> bool:
+        return self.bias_px != (0.0, 0.0) or self.tail_px > 0
 
 
 class Blob(NamedTuple):

@@ -23,28 +23,13 @@ import numpy as np
 
 from batter.errors import BatterError, choose
 from batter.world import tx90l
+from batter.world.camera import CameraNoise
 from batter.world.terrain import MAX_BUMP_HEIGHT, MAX_TILT_DEG, Terrain
 
 MAX_BIAS_PX = 20.0
 MAX_TAIL_PX = 10.0
 MAX_ENCODER_OFFSET = 0.1
 """Largest encoder offset (rad) a game accepts: 5.7 degrees is a broken robot, not a challenge."""
-
-
-@dataclass(frozen=True)
-class CameraNoise:
-    """What the camera adds to each blob edge beyond the original uniform +-0.5 px."""
-
-    bias_px: tuple[float, float] = (0.0, 0.0)
-    """Constant offset of image x and y (px)."""
-    tail_px: float = 0.0
-    """Scale of the Student-t noise on each edge (px); 0 for none."""
-    tail_df: float = 2.0
-    """Degrees of freedom of that noise: 2 has a finite mean and an infinite variance."""
-
-    @property
-    def active(self) -> bool:
-        return self.bias_px != (0.0, 0.0) or self.tail_px > 0
 
 
 @dataclass(frozen=True)
