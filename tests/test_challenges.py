@@ -12,8 +12,7 @@ from batter.control import HoldPose
 from batter.estimator import StateEstimator, goalie_y
 from batter.world import terrain as ground
 from batter.world import tx90l
-from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, detect
-from batter.world.camera import CameraNoise
+from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, CameraNoise, detect
 from batter.world.challenges import CHALLENGES, Challenge
 from batter.world.game import _EXTENTS, Game
 from batter.world.levels import get_level
