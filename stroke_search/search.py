@@ -22,6 +22,7 @@ from batter.world import tx90l
 from stroke_search import workers
 from stroke_search.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.cost import CostTerms, CostWeights, stroke_cost
+from stroke_search.interrupt import GentleStop
 from stroke_search.measure import StrokeSpec, measure, programs
 from stroke_search.noise import get_preset
 from stroke_search.rollout import RolloutEngine, RolloutResult
@@ -155,11 +156,15 @@ def run_search(
     interrupted = False
     pending: list[optuna.Trial] = []
     failures = 0
+    stop = GentleStop()
     budget = workers.BudgetReached(study, cfg.trials)
     me = workers.this_worker()
     try:
+        stop.install()
         workers.reclaim_stale(study)
         while not budget.reached and workers.counted(study) < cfg.trials:
+            if stop.requested:
+                raise KeyboardInterrupt  # at a safe point: nothing is being written
             pending = []
             batch: list[tuple[optuna.Trial, Candidate]] = []
             room = cfg.trials - workers.used(study)
@@ -217,6 +222,8 @@ def run_search(
         for trial in pending:
             trial.set_user_attr(workers.REASON, "interrupted")
             study.tell(trial, state=TrialState.FAIL)
+    finally:
+        stop.restore()
     seconds = time.perf_counter() - t0
     stats = {
         "ik_seconds_per_solve": ik_time / max(ik_solves, 1),

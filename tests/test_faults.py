@@ -217,3 +217,19 @@ def test_slow_fits_never_stall_the_control_loop(monkeypatch):
     assert times.max() < 0.100, f"slowest step {times.max() * 1e3:.1f} ms"
     assert len(robot.predictor.fits) == 3  # every goalie has a fit to predict with
     assert game.referee.goals > 0
+
+
+def test_first_ctrl_c_asks_the_second_insists():
+    import signal as sig
+
+    from stroke_search.interrupt import GentleStop
+
+    before = sig.getsignal(sig.SIGINT)
+    with GentleStop() as stop:
+        os.kill(os.getpid(), sig.SIGINT)
+        time.sleep(0.01)
+        assert stop.requested  # no KeyboardInterrupt: the loop stops at its next safe point
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), sig.SIGINT)
+            time.sleep(0.1)
+    assert sig.getsignal(sig.SIGINT) is before
