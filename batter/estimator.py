@@ -24,7 +24,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import trim_mean
 
 from batter.world.camera import (
     BALL_COLOUR,
@@ -83,6 +82,13 @@ def ball_position(
     return np.array([CAMERA_POS[0] + depth, CAMERA_POS[1] - depth * col / FOCAL, z])
 
 
+def _trimmed_mean(a: np.ndarray, cut: float) -> np.ndarray:
+    """Mean of each column of ``a`` without its lowest and highest ``cut`` fraction."""
+    lo = int(cut * len(a))
+    hi = len(a) - lo
+    return np.asarray(np.mean(np.partition(a, (lo, hi - 1), axis=0)[lo:hi], axis=0))
+
+
 def rest_pixel() -> np.ndarray:
     """Where the centre of a ball resting at its start projects (px, x and y)."""
     d = np.array([BALL_START[0], BALL_START[1], BALL_REST_Z]) - CAMERA_POS
@@ -111,7 +117,9 @@ class StateEstimator:
         self.calibrate_px = calibrate_px
         """A resting ball's blob this close to where the start projects (px) calibrates."""
         self._history: deque[tuple[float, float]] = deque(maxlen=ready_frames)
-        self._residuals: deque[tuple[float, float]] = deque(maxlen=calibration_samples)
+        self._residuals = np.empty((calibration_samples, 2))
+        """Calibration residuals (px), oldest first; the first ``_n_residuals`` rows hold data."""
+        self._n_residuals = 0
         self.bias = (0.0, 0.0)
         """Camera bias (px, image x and y) estimated so far, taken out of every blob."""
         self._rest_px = rest_pixel()
@@ -145,10 +153,17 @@ class StateEstimator:
         r = np.array([blob.x, blob.y]) + TRUNCATION_BIAS - self._rest_px
         if np.hypot(*r) > self.calibrate_px:
             return  # resting, but not at the start (a short ball); it says nothing of the camera
-        self._residuals.append((float(r[0]), float(r[1])))
+        res = self._residuals
+        if self._n_residuals < len(res):
+            res[self._n_residuals] = r
+            self._n_residuals += 1
+        else:
+            res[:-1] = res[1:]
+            res[-1] = r
         # A trimmed mean: the median of half-pixel steps would be off by up to a quarter pixel,
-        # the plain mean would follow the heavy tails.
-        est = trim_mean(np.array(self._residuals), CALIBRATION_TRIM, axis=0)
+        # the plain mean would follow the heavy tails. (scipy's trim_mean computes the same,
+        # but its dispatch costs half a millisecond a call, every frame of a resting ball.)
+        est = _trimmed_mean(res[: self._n_residuals], CALIBRATION_TRIM)
         self.bias = (float(est[0]), float(est[1]))
 
     def _at_start(self, ball: np.ndarray | None) -> bool:
