@@ -115,6 +115,7 @@ class Game:
         self._tilted = self.draw.terrain.tilt_deg > 0
         self._offpad_gravity = self.draw.terrain.gravity
         self._level_gravity = self.model.opt.gravity.copy()
+        self._on_pad = True  # gravity is level until the ball leaves its pad
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex(self.model)
         self.n_substeps = round(CONTROL_DT / physics_dt)
@@ -217,8 +218,10 @@ class Game:
         for k in range(ns):
             mocap_y[:] = goalie_y[k]
             if self._tilted:
-                pad = ground.on_pad(d.qpos[a : a + 2])
-                m.opt.gravity[:] = self._level_gravity if pad else self._offpad_gravity
+                pad = ground.on_pad_at(float(d.qpos[a]), float(d.qpos[a + 1]))
+                if pad != self._on_pad:
+                    m.opt.gravity[:] = self._level_gravity if pad else self._offpad_gravity
+                    self._on_pad = pad
             mujoco.mj_step(m, d)
             sd = d.sensordata
             if sd.any():  # rare: only while something touches the ball, or the robot errs

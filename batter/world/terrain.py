@@ -139,6 +139,11 @@ def on_pad(ball_xy: np.ndarray) -> np.ndarray:
     return np.asarray(np.hypot(d[..., 0], d[..., 1]) <= PAD_RADIUS)
 
 
+def on_pad_at(x: float, y: float) -> bool:
+    """``on_pad`` for one ball, in plain floats: the game asks at every physics step."""
+    return math.hypot(x - BALL_START[0], y - BALL_START[1]) <= PAD_RADIUS
+
+
 def add_bumps(spec: mujoco.MjSpec) -> None:
     """Give a scene spec ``N_BUMPS`` bump geoms, each with a ball pair named like the floor's."""
     world = spec.worldbody
