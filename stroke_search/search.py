@@ -169,7 +169,10 @@ def run_search(
             batch: list[tuple[optuna.Trial, Candidate]] = []
             room = cfg.trials - workers.used(study)
             if room <= 0:
-                break  # the rest is in flight in other workers
+                # The rest is in flight, in other workers or in stale trials: wait for them.
+                time.sleep(workers.WAIT_POLL)
+                workers.reclaim_stale(study)
+                continue
             for _ in range(min(cfg.batch, room)):
                 trial = study.ask(dists)
                 pending.append(trial)

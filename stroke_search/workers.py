@@ -2,8 +2,11 @@
 
 Every trial records the worker that asked for it (host and process id). A trial left RUNNING
 by a worker that is gone is *stale*: its process no longer exists on this host, or it has run
-for longer than ``STALE_AFTER`` (a worker elsewhere that stopped answering). Stale trials are
-marked failed with the reason ``worker lost``, and they do not count.
+for longer than ``STALE_AFTER`` (a worker elsewhere that stopped answering), or it names no
+worker ``OWNERLESS_AFTER`` after it started (its worker died between asking and naming itself).
+Stale trials are marked failed with the reason ``worker lost``, and they do not count. A worker
+with nothing left to ask while trials are still in flight waits for them, so that any of them
+that turn out stale are run again and every worker ends with the whole study done.
 
 The budget: a study of ``trials`` ends with exactly that many COMPLETE or PRUNED trials
 (Optuna's ``MaxTrialsCallback`` over those states). Before asking, a worker counts those plus
@@ -36,6 +39,11 @@ COUNTED = (TrialState.COMPLETE, TrialState.PRUNED)
 IN_FLIGHT = (TrialState.RUNNING, TrialState.WAITING)
 STALE_AFTER = 300.0
 """A trial running longer than this is taken as lost (s); a batch takes seconds."""
+OWNERLESS_AFTER = 10.0
+"""A running trial that names no worker this long after it started is lost (s): a worker
+names itself right after asking, so only one killed in between leaves such a trial."""
+WAIT_POLL = 1.0
+"""How often a worker with nothing left to ask looks at the trials in flight (s)."""
 MAX_FAILURES = 50
 """Diverged trials one worker replaces before it gives up on the study (trials)."""
 WORKER = "worker"
@@ -69,8 +77,10 @@ def is_stale(trial: optuna.trial.FrozenTrial, now: datetime.datetime | None = No
         if isinstance(pid, int) and not _alive(pid):
             return True
     start = trial.datetime_start
-    now = now or datetime.datetime.now()
-    return start is not None and (now - start).total_seconds() > STALE_AFTER
+    if start is None:
+        return False
+    age = ((now or datetime.datetime.now()) - start).total_seconds()
+    return age > (STALE_AFTER if isinstance(owner, dict) else OWNERLESS_AFTER)
 
 
 def reclaim_stale(study: optuna.Study) -> int:

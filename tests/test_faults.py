@@ -233,3 +233,24 @@ def test_first_ctrl_c_asks_the_second_insists():
             os.kill(os.getpid(), sig.SIGINT)
             time.sleep(0.1)
     assert sig.getsignal(sig.SIGINT) is before
+
+
+def test_a_trial_whose_worker_died_before_naming_itself_is_run_again(tmp_path, monkeypatch):
+    """Killed between ask and naming itself, a worker leaves a running trial with no owner:
+    it is stale after OWNERLESS_AFTER, and a resumed search waits for that and redoes it."""
+    import datetime
+
+    cfg = SearchConfig(
+        "center", 0.0, trials=4, rollouts=2, batch=2, out=tmp_path, top_k=1, eval_rollouts=2
+    )
+    first = run_search(cfg)
+    orphan = first.study.ask()  # as a worker killed right after asking would leave it
+    assert not workers.is_stale(first.study.trials[orphan.number])
+    later = datetime.datetime.now() + datetime.timedelta(seconds=workers.OWNERLESS_AFTER + 1)
+    assert workers.is_stale(first.study.trials[orphan.number], now=later)
+    monkeypatch.setattr(workers, "OWNERLESS_AFTER", 0.5)
+    monkeypatch.setattr(workers, "WAIT_POLL", 0.2)
+    r = run_search(dataclasses.replace(cfg, trials=5, resume=True))
+    assert workers.counted(r.study) == 5
+    lost = r.study.trials[orphan.number]
+    assert lost.state == TrialState.FAIL and lost.user_attrs["reason"] == "worker lost"
