@@ -31,3 +31,22 @@ def table(name, ys, t0=1.0, speed=4.0, y_std=0.01, t_std=0.01, pre=tx90l.HOME, p
 
 def flat(y):
     return table(f"y{y:+.1f}", [y] * 4)
+
+
+def run_workers(args, n, out_root, timeout=600):
+    """Run ``n`` copies of a command at once, each with its own ``--out``; all must exit 0."""
+    import subprocess
+
+    procs = [
+        subprocess.Popen(
+            [*args, "--out", str(out_root / f"w{k}")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for k in range(n)
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=timeout)
+        assert p.returncode == 0, err
+    return procs

@@ -1,10 +1,10 @@
 """Several batter-search workers on one study through a real PostgreSQL server."""
 
-import subprocess
 import sys
 
 import optuna
 import pytest
+from helpers import run_workers
 from optuna.trial import TrialState
 from postgres import binaries, server
 
@@ -20,18 +20,7 @@ def test_three_workers_share_one_study_and_its_budget(tmp_path):
     with server() as url:
         args = [sys.executable, "-m", "stroke_search.cli", "--target", "left", "--trials", "30"]
         args += ["--rollouts", "2", "--batch", "3", "--storage", url, "--resume", "--quiet"]
-        procs = [
-            subprocess.Popen(
-                [*args, "--out", str(tmp_path / f"w{k}")],
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                text=True,
-            )
-            for k in range(3)
-        ]
-        for p in procs:
-            _, err = p.communicate(timeout=600)
-            assert p.returncode == 0, err
+        procs = run_workers(args, 3, tmp_path)
         study = optuna.load_study(study_name="left-tpe-default-r2-s0", storage=url)
         trials = study.trials
         # Exactly the budget, however the workers interleaved; nothing left running.

@@ -6,6 +6,7 @@ import sys
 
 import optuna
 import pytest
+from helpers import run_workers
 
 from batter.strokes import load, load_dir
 from stroke_search.cli import main
@@ -238,18 +239,7 @@ def test_two_workers_share_one_study(tmp_path):
         "--resume",
         "--quiet",
     )
-    procs = [
-        subprocess.Popen(
-            [*args, "--out", str(tmp_path / f"w{k}")],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        for k in range(2)
-    ]
-    for p in procs:
-        _, err = p.communicate(timeout=300)
-        assert p.returncode == 0, err
+    run_workers(args, 2, tmp_path, timeout=300)
     study = optuna.load_study(study_name="center-tpe-default-r2-s0", storage=url)
     # Exactly the budget finished; a trial asked past it is failed as over budget at once.
     from stroke_search import workers
