@@ -42,9 +42,9 @@ REACH_ON = 0.6
 TURN_BACK = 0.3
 """A ball whose x falls this far below its largest (m), beyond what the camera's depth error
 allows there, was blocked or reset: the path ends there."""
-DEPTH_PER_PX = (CAMERA_POS[0], FOCAL * (CAMERA_POS[2] - BALL_REST_Z))
-"""A floor ball's depth d comes from its row r as d = F h / r, so one pixel of row moves it by
-d^2 / (F h): 0.6 m at the last goalie line. (camera x, F h)."""
+_FH = FOCAL * (CAMERA_POS[2] - BALL_REST_Z)
+"""A floor ball's depth d comes from its row r as d = F h / r (h the camera's height over the
+ball's centre), so one pixel of row moves it by d^2 / (F h): 0.6 m at the last goalie line."""
 
 
 @dataclass
@@ -92,8 +92,7 @@ class Observation:
 
 def _x_per_px(x: float) -> float:
     """How far one pixel of row error moves a floor ball's x estimate at x (m)."""
-    cam_x, fh = DEPTH_PER_PX
-    return float((x - cam_x) ** 2 / fh)
+    return float((x - CAMERA_POS[0]) ** 2 / _FH)
 
 
 class StrokeLearner:

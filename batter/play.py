@@ -96,7 +96,7 @@ def play(argv: list[str] | None = None) -> int:
             raise BatterError(f"--video {a.video} must end in .gif or .mp4")
     if a.report is not None and a.report.exists() and not a.report.is_dir():
         raise BatterError(f"--report {a.report} exists and is not a directory")
-    tables = load_dir(a.strokes if a.strokes is not None else default_dir(challenge.name))
+    tables = load_dir(a.strokes if a.strokes is not None else default_dir(a.challenge))
     robot = Robot(tables, level)
     game = Game(level, robot, seed=a.seed, omniscient=a.omniscient, challenge=challenge)
     hooks: list[Callable[[StepRecord], None]] = []

@@ -207,9 +207,8 @@ def load(path: Path) -> StrokeTable:
 def default_dir(challenge: str = "none") -> Path:
     """Where the shipped strokes for playing under ``challenge`` are: ``strokes/<challenge>``
     when strokes were searched under that challenge's preset, else ``strokes/``."""
-    base = challenge.split("+", 1)[0]
-    d = DEFAULT_DIR / base
-    return d if base != "none" and d.is_dir() and any(d.glob("*.json")) else DEFAULT_DIR
+    d = DEFAULT_DIR / challenge
+    return d if challenge != "none" and d.is_dir() and any(d.glob("*.json")) else DEFAULT_DIR
 
 
 def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:

@@ -49,24 +49,16 @@ class Challenge:
     """Largest bump height (m)."""
 
     def __post_init__(self) -> None:
-        def check(what: str, v: float, hi: float, unit: str) -> None:
-            if not (math.isfinite(v) and abs(v) <= hi):
-                raise BatterError(f"{what} {v} {unit} must be within +-{hi} {unit}")
+        def check(what: str, v: float, lo: float, hi: float, unit: str) -> None:
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise BatterError(f"{what} {v} {unit} must be within {lo}..{hi} {unit}")
 
         for b in self.camera_bias_px:
-            check("camera bias", b, MAX_BIAS_PX, "px")
-        check("camera tail scale", self.camera_tail_px, MAX_TAIL_PX, "px")
-        check("encoder offset", self.encoder_offset, MAX_ENCODER_OFFSET, "rad")
-        check("ground tilt", self.ground_tilt_deg, MAX_TILT_DEG, "deg")
-        check("bump height", self.ground_bump_height, MAX_BUMP_HEIGHT, "m")
-        for what, v in (
-            ("camera tail scale", self.camera_tail_px),
-            ("encoder offset", self.encoder_offset),
-            ("ground tilt", self.ground_tilt_deg),
-            ("bump height", self.ground_bump_height),
-        ):
-            if v < 0:
-                raise BatterError(f"{what} {v} must not be negative")
+            check("camera bias", b, -MAX_BIAS_PX, MAX_BIAS_PX, "px")
+        check("camera tail scale", self.camera_tail_px, 0.0, MAX_TAIL_PX, "px")
+        check("encoder offset", self.encoder_offset, 0.0, MAX_ENCODER_OFFSET, "rad")
+        check("ground tilt", self.ground_tilt_deg, 0.0, MAX_TILT_DEG, "deg")
+        check("bump height", self.ground_bump_height, 0.0, MAX_BUMP_HEIGHT, "m")
 
     @property
     def camera(self) -> CameraNoise:
