@@ -82,6 +82,13 @@ def ball_position(
     return np.array([CAMERA_POS[0] + depth, CAMERA_POS[1] - depth * col / FOCAL, z])
 
 
+def _median(values: list[float]) -> float:
+    """The median, as numpy's: the middle value, or the mean of the middle two."""
+    v = sorted(values)
+    n = len(v)
+    return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2
+
+
 def _trimmed_mean(a: np.ndarray, cut: float) -> np.ndarray:
     """Mean of each column of ``a`` without its lowest and highest ``cut`` fraction."""
     lo = int(cut * len(a))
@@ -145,9 +152,12 @@ class StateEstimator:
     def _still(self) -> bool:
         if len(self._history) < self.ready_frames:
             return False
-        h = np.array(self._history)
-        near = np.all(np.abs(h - np.median(h, axis=0)) <= self.still_px, axis=1)
-        return bool(near.mean() >= self.still_fraction)
+        # Ten pairs, every frame: plain Python is several times faster than numpy here.
+        h = self._history
+        mx, my = _median([p[0] for p in h]), _median([p[1] for p in h])
+        px = self.still_px
+        near = sum(abs(x - mx) <= px and abs(y - my) <= px for x, y in h)
+        return near / len(h) >= self.still_fraction
 
     def _calibrate(self, blob: Blob) -> None:
         r = np.array([blob.x, blob.y]) + TRUNCATION_BIAS - self._rest_px
