@@ -3,88 +3,32 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import os
-import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import optuna
 from optuna.trial import TrialState
 
-from batter.errors import BatterError, choose
+from batter.errors import BatterError
 from batter.strokes import StrokeTable, save
-from batter.world import tx90l
 from stroke_search import workers
 from stroke_search.candidates import Candidate, CandidateBuilder, StrokeParams
+from stroke_search.config import PLAY_REST, RESTS, SearchConfig
 from stroke_search.cost import CostTerms, CostWeights, stroke_cost
 from stroke_search.interrupt import GentleStop
 from stroke_search.measure import StrokeSpec, measure, programs
 from stroke_search.noise import get_preset
+from stroke_search.remeasure import moved
 from stroke_search.rollout import RolloutEngine, RolloutResult
+from stroke_search.run_folder import RunFolder, write_json
 from stroke_search.study import distributions, make_sampler, open_storage, open_study
+from stroke_search.targets import parse_target
 
-RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
-"""Rest poses a search can start strokes from. From 'home' (the report's rest pose) the
-approach to each prestroke pose is long, and the search finds faster, tighter strokes than from
-'ready' (where many fast approaches sweep through the ball); a stroke found from 'home' can
-then be re-measured from 'ready' (stroke_search.remeasure) to shorten its setup."""
-
-TARGETS = {"left": 0.6, "center": 0.0, "right": -0.6}
-"""Named targets: goal-line y (m). Left is +y (the robot's left looking at the goal); the
-scoring box spans |y| < 1 and a ball touches a post beyond about 0.97."""
-MAX_TARGET = 0.9
-
-
-def parse_target(text: str) -> tuple[str, float]:
-    """``left``, ``center``, ``right``, or a y in metres inside the goal."""
-    if text in TARGETS:
-        return text, TARGETS[text]
-    try:
-        y = float(text)
-    except ValueError:
-        raise BatterError(
-            f"unknown target {text!r}; choose left, center, right or a y in metres"
-        ) from None
-    if not math.isfinite(y) or abs(y) > MAX_TARGET:
-        raise BatterError(f"target y {y} m is outside the goal; use |y| <= {MAX_TARGET}")
-    return f"y{y:+.2f}", y
-
-
-@dataclass(frozen=True)
-class SearchConfig:
-    target: str
-    target_y: float
-    trials: int
-    rollouts: int = 32
-    noise: str = "default"
-    sampler: str = "tpe"
-    seed: int = 0
-    storage: str | None = None
-    resume: bool = False
-    out: Path = Path("runs/search")
-    batch: int = 8
-    """Trials asked per batched rollout call."""
-    top_k: int = 5
-    eval_rollouts: int = 64
-    """Rollouts of the final, independent measurement of the top candidates."""
-    rest: str = "home"
-    """Rest pose the strokes start from and return to: 'home' or 'ready' (see RESTS)."""
-    warm_start: tuple[dict[str, float], ...] = ()
-    """Stroke parameters tried first in a new study (from earlier winners' tables)."""
-
-    @property
-    def study_name(self) -> str:
-        return f"{self.target}-{self.sampler}-{self.noise}-r{self.rollouts}-s{self.seed}"
-
-    def to_json(self) -> dict[str, object]:
-        d = asdict(self)
-        d["out"] = str(self.out)
-        return d
+__all__ = ["SearchConfig", "SearchResult", "parse_target", "run_search", "warm_start_params"]
 
 
 @dataclass
@@ -103,19 +47,11 @@ class SearchResult:
     interrupted: bool = False
     stats: dict[str, float] = field(default_factory=dict)
     engine: RolloutEngine = field(default_factory=RolloutEngine)
-
-
-def write_json(path: Path, data: object) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(data, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """The engine the trials ran in (from the search's rest pose)."""
+    play_engine: RolloutEngine = field(default_factory=RolloutEngine)
+    """The engine the top candidates were measured in (from PLAY_REST)."""
+    unplayable: int = 0
+    """Top candidates left out because no rollout of theirs reached the goal or scored."""
 
 
 def warm_start_params(table: StrokeTable) -> dict[str, float]:
@@ -143,7 +79,7 @@ def run_search(
     storage = open_storage(cfg.storage, cfg.out)
     sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
     study = open_study(cfg.study_name, storage, sampler, cfg.resume)
-    rest = RESTS[choose("rest pose", cfg.rest, RESTS)]
+    rest = RESTS[cfg.rest]
     engine = engine or RolloutEngine(rest=rest, ground=preset.has_ground)
     builder = CandidateBuilder(rest)
     perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
@@ -237,11 +173,29 @@ def run_search(
     }
     t1 = time.perf_counter()
     # After a Ctrl-C the final measurement is kept short: what is done is kept, quickly.
-    top, results, top_params = _measure_top(cfg, study, engine, weights, quick=interrupted)
+    play_engine = (
+        engine
+        if cfg.rest == PLAY_REST
+        else RolloutEngine(rest=RESTS[PLAY_REST], ground=preset.has_ground)
+    )
+    top, results, top_params, unplayable = _measure_top(
+        cfg, study, play_engine, weights, quick=interrupted
+    )
     eval_seconds = time.perf_counter() - t1
     winner = top[0] if top else None
     return SearchResult(
-        study, winner, top, results, top_params, seconds, eval_seconds, interrupted, stats, engine
+        study,
+        winner,
+        top,
+        results,
+        top_params,
+        seconds,
+        eval_seconds,
+        interrupted,
+        stats,
+        engine,
+        play_engine,
+        unplayable,
     )
 
 
@@ -264,15 +218,17 @@ def _measure_top(
     engine: RolloutEngine,
     weights: CostWeights | None,
     quick: bool = False,
-) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams]]:
-    """Measure the best trials again under fresh noise draws, and rank them by that."""
+) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams], int]:
+    """Measure the best trials again under fresh noise draws, from the pose the robot waits
+    in (``engine.rest``), and rank them by that: what is ranked is what will be played.
+    Candidates none of whose rollouts reached the goal line or scored are left out."""
     done = sorted(
         (t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None),
         key=lambda t: t.value,  # type: ignore[arg-type, return-value]
     )[: cfg.top_k]
     if not done:
-        return [], [], []
-    specs = [
+        return [], [], [], 0
+    searched = [
         StrokeSpec(
             f"search_{cfg.target}_t{t.number}",
             t.user_attrs["waypoints"],
@@ -282,18 +238,24 @@ def _measure_top(
         )
         for t in done
     ]
+    specs = [
+        moved(s.table(crossings=(), success_rate=0.0, rollouts=0, noise=""), engine.rest)
+        for s in searched
+    ]
     rollouts = cfg.rollouts if quick else max(cfg.eval_rollouts, cfg.rollouts)
     provenance = {
         "search": cfg.to_json(),
         "study": cfg.study_name,
         "measured_with_seed": cfg.seed + 1,
+        "measured_from": PLAY_REST,
     }
     tables, results = measure(engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance)
     costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
     order = np.argsort([c.total for c in costs], kind="stable")
     order = np.array([i for i in order if not results[i].diverged.any()], dtype=int)
+    playable = [i for i in order if _playable(tables[i])]
     ranked: list[StrokeTable] = []
-    for rank, i in enumerate(order):
+    for rank, i in enumerate(playable):
         t = tables[i]
         name = f"search_{cfg.target}" if rank == 0 else f"search_{cfg.target}_{rank + 1}"
         extra = {"trial": done[i].number, "params": params_of(done[i]).as_dict()}
@@ -301,22 +263,36 @@ def _measure_top(
         ranked.append(
             dataclasses.replace(t, name=name, cost=_clean(costs[i]), provenance=provenance)
         )
-    return ranked, [results[i] for i in order], [params_of(done[i]) for i in order]
+    return (
+        ranked,
+        [results[i] for i in playable],
+        [params_of(done[i]) for i in playable],
+        len(order) - len(playable),
+    )
+
+
+def _playable(t: StrokeTable) -> bool:
+    """A table the robot can aim with: its balls reach the goal line, and some score."""
+    goal = t.crossings[-1]
+    return t.success_rate > 0 and goal.reached > 0 and math.isfinite(goal.y)
 
 
 def _clean(terms: CostTerms) -> dict[str, float]:
     return {k: v for k, v in terms.as_dict().items() if math.isfinite(v)}
 
 
-def write_outputs(cfg: SearchConfig, result: SearchResult) -> list[Path]:
+def write_outputs(
+    cfg: SearchConfig, result: SearchResult, verdict: dict[str, object] | None = None
+) -> list[Path]:
     """The winner's table, the top candidates' tables and a summary, each written atomically."""
+    folder = RunFolder(cfg.out)
     written = []
     if result.winner is not None:
-        p = cfg.out / "strokes" / f"{result.winner.name}.json"  # a stroke directory of its own
+        p = folder.strokes / f"{result.winner.name}.json"  # a stroke directory of its own
         save(result.winner, p)
         written.append(p)
         for t in result.top[1:]:
-            q = cfg.out / "top" / f"{t.name}.json"
+            q = folder.top / f"{t.name}.json"
             save(t, q)
             written.append(q)
     summary = {
@@ -331,8 +307,11 @@ def write_outputs(cfg: SearchConfig, result: SearchResult) -> list[Path]:
         "best_trial_cost": _best(result.study) if math.isfinite(_best(result.study)) else None,
         "winner": result.winner.name if result.winner else None,
         "winner_cost": result.winner.cost if result.winner else None,
+        "unplayable_top": result.unplayable,
+        "measured_from": PLAY_REST,
         "stats": result.stats,
+        **({"verdict": verdict} if verdict is not None else {}),
     }
-    write_json(cfg.out / "summary.json", summary)
-    written.append(cfg.out / "summary.json")
+    write_json(folder.summary, summary)
+    written.append(folder.summary)
     return written
