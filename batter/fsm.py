@@ -30,7 +30,7 @@ from batter.estimator import Estimate, StateEstimator
 from batter.learner import Observation as BallTrack
 from batter.learner import StrokeLearner
 from batter.motion import MotionQueue, Segment
-from batter.predictor import SinePredictor
+from batter.predictor import SineFit, SinePredictor
 from batter.strokes import StrokeTable
 from batter.world.levels import Level
 from batter.world.model import CONTROL_DT, GOALIE_X
@@ -310,12 +310,16 @@ class Robot:
                 self.predictor.add_point(t, {name: y})
 
     def sine_model(self, i: int, times: np.ndarray) -> np.ndarray:
-        """Goalie i's predicted corner y (m) at ``times`` (s), without chase; NaN before a fit."""
-        name = f"goalie{i + 1}"
-        fit = self.predictor.fit(name)
-        if fit is None:
-            return np.full(len(times), np.nan)
-        return np.asarray(fit(times))
+        """Goalie i's predicted corner y (m) at ``times`` (s), without chase; NaN before a fit.
+
+        For the robot's own decisions: it refits when a fit is due. Observers use
+        ``peek_model``."""
+        return _evaluate(self.predictor.fit(f"goalie{i + 1}"), times)
+
+    def peek_model(self, i: int, times: np.ndarray) -> np.ndarray:
+        """``sine_model`` from the last fit as it stands, for observers (reports, viewers): it
+        never fits, so watching the robot cannot change what it does next."""
+        return _evaluate(self.predictor.peek(f"goalie{i + 1}"), times)
 
     def _offsets(self) -> np.ndarray:
         """Each goalie's chase offset now (m): the median of its last residuals, if clearly one."""
@@ -350,3 +354,9 @@ class Robot:
         slack = (self.level.time_limit - t) / left / self.cycle
         lo, hi = 1.0, self.config.relaxed_slack
         return float(np.clip((slack - lo) / (hi - lo), 0.0, 1.0)) if hi > lo else 1.0
+
+
+def _evaluate(fit: SineFit | None, times: np.ndarray) -> np.ndarray:
+    if fit is None:
+        return np.full(len(times), np.nan)
+    return np.asarray(fit(times))

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from batter.atomic import replacing, save_figure
+from batter.atomic import save_figure, save_npz, write_json
 from batter.errors import BatterError
 from batter.fsm import STATES, Robot
 from batter.htmlpage import write_page
@@ -32,7 +32,11 @@ PREDICTION_SIZE = (10.0, 6.0)
 
 
 class PlayRecorder:
-    """Called every control step; keeps the truth and the robot's predictions."""
+    """Called every control step; keeps the truth and the robot's predictions.
+
+    It only reads: the predictions are the robot's last fits as they stand (``peek_model``),
+    never a refit of its own, so a game with a report plays exactly as one without.
+    """
 
     def __init__(self, game: Game, robot: Robot, horizon: float = HORIZON) -> None:
         self.game, self.robot, self.horizon = game, robot, horizon
@@ -45,20 +49,18 @@ class PlayRecorder:
         self.t.append(r.t)
         self.true_y.append(self.game.goalies.corner_y(r.t))
         ahead = np.array([r.t + self.horizon])
-        self.pred_y.append(np.array([self.robot.sine_model(i, ahead)[0] for i in range(3)]))
+        self.pred_y.append(np.array([self.robot.peek_model(i, ahead)[0] for i in range(3)]))
         self.state.append(STATES.index(r.state) if r.state in STATES else -1)
 
     def save(self, out: Path, result: GameResult) -> None:
-        out.mkdir(parents=True, exist_ok=True)
-        with replacing(out / "steps.npz") as tmp:
-            np.savez_compressed(
-                tmp,
-                t=np.array(self.t),
-                true_y=np.array(self.true_y),
-                pred_y=np.array(self.pred_y),
-                state=np.array(self.state),
-                horizon=np.array(self.horizon),
-            )
+        save_npz(
+            out / "steps.npz",
+            t=np.array(self.t),
+            true_y=np.array(self.true_y),
+            pred_y=np.array(self.pred_y),
+            state=np.array(self.state),
+            horizon=np.array(self.horizon),
+        )
         play = {
             "level": result.level.name,
             "rules": result.level.rules,
@@ -94,9 +96,8 @@ class PlayRecorder:
             "challenge": self._challenge(),
             "learned": self._learned(),
         }
-        tmp = out / ".play.json.tmp"
-        tmp.write_text(json.dumps(play, indent=1))
-        tmp.replace(out / "play.json")
+        # A stroke's unreached line has NaN crossing times, which Python's json reads back.
+        write_json(out / "play.json", play, strict=False, indent=1)
 
     def _challenge(self) -> dict[str, Any]:
         g = self.game

@@ -4,12 +4,17 @@
 observation, a mapping from names to numbers, and ``predict(t, name)`` returns the best guess
 of ``name`` at time ``t``. ``LinearPredictor`` extrapolates a line; ``SinePredictor`` fits
 A sin(B t + C) + D with scipy's ``curve_fit``, warm-started from its cache.
+
+What a predictor answers depends on the samples it was given and on nothing else: its work is
+bounded by counted function evaluations, never by a clock, so a game replays bit for bit on a
+loaded machine too. ``peek`` and ``predict_cached`` are the read-only queries for observers
+(reports, viewers): ``fit`` and ``predict`` may refit, and so change the cache and the refit
+allowance that the robot's next decision finds.
 """
 
 from __future__ import annotations
 
 import math
-import time
 import warnings
 from abc import ABC, abstractmethod
 from collections import deque
@@ -19,6 +24,16 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
+
+CYCLE_EVALUATIONS = 400
+"""Model evaluations one control cycle's fits may spend together.
+
+A count, not a time: a wall-clock deadline made the robot's fits, and so its shots, depend on
+how busy the machine was. Games use up to about 230 in a cycle (the first fits of three
+goalies, or a camera's outliers refitted), so the bound only cuts runaway fits. One evaluation
+of the 500-sample window, with curve_fit's share of the step around it, costs about 20 us
+here, so a cycle that spends all 400 takes about 8 ms, inside the 20 ms control period.
+"""
 
 
 class Predictor(ABC):
@@ -105,10 +120,12 @@ class SinePredictor(Predictor):
     * First guesses come from the history itself: the FFT peak (refined by a parabola through
       the peak bins) gives B, the spread gives A and D, the peak bin's phase gives C.
     * Each later fit starts from the cached solution, so it converges in a few iterations.
-    * ``maxfev`` bounds each fit's work, and ``deadline`` its wall time: a fit still running
-      after that many seconds is abandoned. When a fit fails, overruns, or fits worse than the
-      cached one would, the cache stays: a failed fit never loses the last good prediction,
-      and never holds up the 50 Hz loop.
+    * ``maxfev`` bounds each fit's work, and ``cycle_evaluations`` all the fits of one control
+      cycle together: once a cycle has evaluated the model that many times, a fit in progress
+      is abandoned. When a fit fails, runs out of evaluations, or fits worse than the cached
+      one would, the cache stays: a failed fit never loses the last good prediction, and never
+      holds up the 50 Hz loop. The bound is counted, not timed, so that the same samples give
+      the same fits whatever the machine's load (see ``CYCLE_EVALUATIONS``).
     * Outliers (a heavy-tailed camera) are trimmed: samples more than ``outlier_k`` robust
       standard deviations off the first fit are dropped and the fit is redone once. Bounded
       noise, like the original camera's, never trips it, so such fits are unchanged.
@@ -122,15 +139,15 @@ class SinePredictor(Predictor):
         refit_every: float = 0.2,
         maxfev: int = 200,
         period_bounds: tuple[float, float] = (1.0, 30.0),
-        deadline: float = 0.008,
+        cycle_evaluations: int = CYCLE_EVALUATIONS,
         outlier_k: float = 4.0,
     ) -> None:
         super().__init__(window)
-        self.deadline = deadline
-        """Wall time a fit may take before it is abandoned (s)."""
+        self.cycle_evaluations = cycle_evaluations
+        """Model evaluations all fits of one control cycle may spend together (1)."""
         self.outlier_k = outlier_k
         self.overruns = 0
-        """Fits abandoned at the deadline (for diagnostics)."""
+        """Fits abandoned when their cycle's evaluations ran out (for diagnostics)."""
         self.min_span = min_span
         self.refit_every = refit_every
         self.maxfev = maxfev
@@ -140,7 +157,7 @@ class SinePredictor(Predictor):
         """Fits that raised or were rejected (for diagnostics)."""
         self._fallback = LinearPredictor()
         self._refit_budget = 1
-        self._cycle: _Deadline | None = None
+        self._cycle: _Budget | None = None
 
     def add_point(self, t: float, observation: Mapping[str, float]) -> None:
         super().add_point(t, observation)
@@ -148,9 +165,23 @@ class SinePredictor(Predictor):
         self._refit_budget = 1  # one refit per new sample: the fits of several names stagger
 
     def start_cycle(self) -> None:
-        """Begin one control cycle: every fit until the next call shares one ``deadline``, so
-        however many names fall due together, a cycle spends at most that long fitting."""
-        self._cycle = _Deadline(self.deadline)
+        """Begin one control cycle: every fit until the next call shares ``cycle_evaluations``,
+        so however many names fall due together, a cycle's fitting work stays bounded."""
+        self._cycle = _Budget(self.cycle_evaluations)
+
+    def peek(self, name: str) -> SineFit | None:
+        """The last fit of ``name`` as it stands (None before the first): never fits and
+        changes nothing, so an observer may ask as often as it likes without changing what
+        ``fit`` answers next."""
+        return self.fits.get(name)
+
+    def predict_cached(self, t: float, name: str) -> float:
+        """``predict`` from the last fit alone (the line before the first), read-only as
+        ``peek`` is."""
+        f = self.fits.get(name)
+        if f is None:
+            return self._fallback.predict(t, name)
+        return float(f(t))
 
     def fit(self, name: str) -> SineFit | None:
         """The current fit of ``name``, refitting when due; None while history is too short."""
@@ -167,9 +198,9 @@ class SinePredictor(Predictor):
         guesses = [self._cached_guess(cached)] if cached is not None else []
         guesses.append(self.initial_guess(ts, vs))
         best = None
-        clock = self._cycle or _Deadline(self.deadline)
-        if clock.expired:
-            return cached  # this cycle's fitting time is spent; the cache serves
+        clock = self._cycle or _Budget(self.cycle_evaluations)
+        if clock.spent:
+            return cached  # this cycle's fitting work is spent; the cache serves
         for p0 in guesses:
             try:
                 candidate = self._robust_fit(ts, vs, p0, clock)
@@ -228,7 +259,7 @@ class SinePredictor(Predictor):
         ts: np.ndarray,
         vs: np.ndarray,
         p0: tuple[float, float, float, float],
-        clock: _Deadline,
+        clock: _Budget,
     ) -> SineFit | None:
         first = self._fit(ts, vs, p0, clock)
         if first is None:
@@ -249,7 +280,7 @@ class SinePredictor(Predictor):
         ts: np.ndarray,
         vs: np.ndarray,
         p0: tuple[float, float, float, float],
-        clock: _Deadline | None = None,
+        clock: _Budget | None = None,
     ) -> SineFit | None:
         b_lo = 2 * math.pi / self.period_bounds[1]
         b_hi = 2 * math.pi / self.period_bounds[0]
@@ -287,26 +318,27 @@ class SinePredictor(Predictor):
 
 
 class _Overrun(Exception):
-    """A fit ran past its deadline."""
+    """A fit ran out of its cycle's evaluations."""
 
 
-class _Deadline:
-    """A wall-clock budget that a fit's model function checks at every evaluation."""
+class _Budget:
+    """The evaluations a control cycle's fits may still spend, checked at every one."""
 
-    def __init__(self, seconds: float) -> None:
-        self.end = time.perf_counter() + seconds
+    def __init__(self, evaluations: int) -> None:
+        self.left = evaluations
 
     @property
-    def expired(self) -> bool:
-        return time.perf_counter() > self.end
+    def spent(self) -> bool:
+        return self.left <= 0
 
     def watch(self, f: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
-        def checked(*args: Any) -> np.ndarray:
-            if time.perf_counter() > self.end:
+        def counted(*args: Any) -> np.ndarray:
+            if self.left <= 0:
                 raise _Overrun
+            self.left -= 1
             return f(*args)
 
-        return checked
+        return counted
 
 
 def _noise_floor(vs: np.ndarray) -> float:

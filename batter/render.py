@@ -9,11 +9,11 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from batter.atomic import VIDEO_WRITERS, replacing
 from batter.errors import BatterError
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -41,8 +41,13 @@ class FrameRenderer:
         self._data = mujoco.MjData(model)
 
     def render_data(self, data: mujoco.MjData) -> np.ndarray:
-        self._renderer.update_scene(data, camera=self.camera)
-        return self._renderer.render().copy()
+        """A frame of ``data``, which is only read: the scene is built from a private copy.
+
+        ``mjv_updateScene`` takes a mutable mjData (it allocates scratch on the data's stack),
+        and a game filmed mid-play must step exactly as one that is not; copying (about 5 us)
+        makes that hold whatever the visualiser does, on any MuJoCo version."""
+        mujoco.mj_copyData(self._data, self.model, data)
+        return self._render(self._data)
 
     def render_qpos(self, qpos: np.ndarray, mocap_pos: np.ndarray | None = None) -> np.ndarray:
         d = self._data
@@ -50,36 +55,42 @@ class FrameRenderer:
         if mocap_pos is not None:
             d.mocap_pos[:] = mocap_pos
         mujoco.mj_forward(self.model, d)
-        return self.render_data(d)
+        return self._render(d)
+
+    def _render(self, d: mujoco.MjData) -> np.ndarray:
+        self._renderer.update_scene(d, camera=self.camera)
+        return self._renderer.render().copy()
 
     def close(self) -> None:
         self._renderer.close()
 
 
 def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
-    """Write frames as a GIF (Pillow) or an MP4 (ffmpeg), atomically."""
+    """Write frames as a GIF (Pillow) or an MP4 (ffmpeg), whole or not at all (batter.atomic)."""
     from PIL import Image
 
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
-        raise BatterError(f"video {path} must end in .gif or .mp4")
+    if suffix not in VIDEO_WRITERS:
+        raise BatterError(f"video {path} must end in {' or '.join(VIDEO_WRITERS)}")
     if not frames:
         raise BatterError("no frames to write")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
+    ffmpeg = shutil.which("ffmpeg") or ""
+    if suffix == ".mp4" and not ffmpeg:
+        raise BatterError("an .mp4 video needs ffmpeg on the PATH; ask for a .gif instead")
+    with replacing(path) as tmp:
+        # Formats named, not guessed from the name: a link's target or a device has no suffix.
         if suffix == ".gif":
             images = [Image.fromarray(f) for f in frames]
             images[0].save(
-                tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=images[1:],
+                duration=int(1000 / fps),
+                loop=0,
             )
         else:
-            ffmpeg = shutil.which("ffmpeg")
-            if ffmpeg is None:
-                raise BatterError("an .mp4 video needs ffmpeg on the PATH; ask for a .gif instead")
             h, w, _ = frames[0].shape
             proc = subprocess.run(
                 [
@@ -99,6 +110,8 @@ def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
                     "-",
                     "-pix_fmt",
                     "yuv420p",
+                    "-f",
+                    "mp4",
                     str(tmp),
                 ],
                 input=b"".join(f.tobytes() for f in frames),
@@ -106,7 +119,4 @@ def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
             )
             if proc.returncode != 0:
                 raise BatterError(f"ffmpeg failed to write {path}")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path

@@ -78,7 +78,7 @@ def _study(out, name):
 @pytest.mark.slow
 def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     out = tmp_path / "run"
-    name = "center-tpe-default-r4-s0"
+    name = SearchConfig("center", 0.0, 1, rollouts=4).study_name
     cmd = [sys.executable, "-m", "stroke_search.cli", "--target", "center", "--trials", "60"]
     cmd += ["--rollouts", "4", "--batch", "2", "--out", str(out), "--quiet"]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -109,7 +109,7 @@ def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     lost = [t for t in study.trials if t.state == TrialState.FAIL]
     assert all(t.user_attrs.get("reason") == "worker lost" for t in lost)
     assert (out / "strokes" / "search_center.json").is_file()
-    assert not list(out.rglob("*.tmp"))
+    assert not list(out.rglob(".*.tmp*"))
 
 
 def test_a_torn_journal_line_is_cut_off_and_the_study_survives(tmp_path):
@@ -160,59 +160,102 @@ def test_a_fit_that_fails_keeps_the_cached_one(monkeypatch):
     assert p.predict(7.0, "g") == pytest.approx(float(first(7.0)))
 
 
-def test_a_fit_that_runs_long_is_abandoned_at_its_deadline(monkeypatch):
+def _runaway(f, xdata, ydata, p0, **kwargs):
+    """A curve_fit that never converges: it evaluates the model until something stops it."""
+    while True:
+        f(xdata, *p0)
+
+
+def test_a_fit_that_runs_long_is_abandoned_when_its_cycle_is_spent(monkeypatch):
     import batter.predictor as pred
 
-    p = SinePredictor(deadline=0.005)
+    p = SinePredictor(cycle_evaluations=50)
     t, y = _clean_sine()
     for ti, yi in zip(t, y, strict=True):
-        p.add_point(float(ti), {"g": float(yi)})
-    first = p.fit("g")
-    slow_sine = pred._sine
+        p.add_point(float(ti), {"g": float(yi), "h": float(yi)})
+    first, other = p.fit("g"), p.fit("h")  # outside a cycle, each fit has its own allowance
+    assert first is not None and other is not None
+    calls = [0]
+    sine = pred._sine
 
-    def slow(*args):
-        time.sleep(0.002)  # each evaluation; a whole fit would take 100s of ms
-        return slow_sine(*args)
+    def counted(*args):
+        calls[0] += 1
+        return sine(*args)
 
-    monkeypatch.setattr(pred, "_sine", slow)
-    p.add_point(float(t[-1] + 0.3), {"g": 0.0})
-    t0 = time.perf_counter()
-    assert p.fit("g") is first
-    # The deadline plus the one evaluation in progress, plus a scheduler's slack.
-    assert time.perf_counter() - t0 < 0.005 + 0.002 + 0.02
-    assert p.overruns >= 1
+    monkeypatch.setattr(pred, "_sine", counted)
+    monkeypatch.setattr(pred, "curve_fit", _runaway)
+    for k in range(40):  # both names overdue: due even without a refit allowance
+        p.add_point(float(t[-1] + 0.02 * (k + 1)), {"g": 0.0, "h": 0.0})
+    p.start_cycle()
+    assert p.fit("g") is first and p.overruns == 1
+    assert calls[0] == 50  # the cycle's evaluations, counted, then the fit is abandoned
+    assert p.fit("h") is other and calls[0] == 50  # nothing left this cycle: the cache serves
+    p.add_point(float(t[-1] + 0.82), {"g": 0.0, "h": 0.0})  # the next step's sample
+    p.start_cycle()
+    assert p.fit("h") is other and calls[0] == 100  # a new cycle, a new allowance
+
+
+def test_a_slow_fit_finds_what_a_fast_one_does(monkeypatch):
+    """The bound is a count: a fit that takes 100 times longer is the same fit."""
+    import batter.predictor as pred
+
+    t, y = _clean_sine()
+    fits = []
+    for delay in (0.0, 0.001):
+        p = SinePredictor()
+        for ti, yi in zip(t, y, strict=True):
+            p.add_point(float(ti), {"g": float(yi)})
+        sine = pred._sine
+
+        def slow(*args, delay=delay, sine=sine):
+            time.sleep(delay)
+            return sine(*args)
+
+        monkeypatch.setattr(pred, "_sine", slow)
+        p.start_cycle()
+        fits.append(p.fit("g"))
+        monkeypatch.undo()
+    assert fits[0] is not None and fits[0] == fits[1]
 
 
 @pytest.mark.slow
-def test_slow_fits_never_stall_the_control_loop(monkeypatch):
-    """Every third fit made to run long: the 20 ms step never overruns, and the robot goes on
-    predicting from the fits that did finish."""
+def test_runaway_fits_never_stall_the_control_loop(monkeypatch):
+    """Every third fit never converges: each is cut at the cycle's evaluations, the 20 ms step
+    never overruns, and the robot goes on predicting from the fits that did finish."""
     import batter.predictor as pred
 
     fit = pred.curve_fit
     calls = [0]
 
-    def sometimes_slow(f, *args, **kwargs):
+    def sometimes_runaway(f, *args, **kwargs):
         calls[0] += 1
         if calls[0] % 3:
             return fit(f, *args, **kwargs)
+        return _runaway(f, *args, **kwargs)
 
-        def slow(*a):
-            time.sleep(0.001)
-            return f(*a)
+    evaluations = [0]
+    sine = pred._sine
 
-        return fit(slow, *args, **kwargs)
+    def counted(*args):
+        evaluations[0] += 1
+        return sine(*args)
 
-    monkeypatch.setattr(pred, "curve_fit", sometimes_slow)
+    monkeypatch.setattr(pred, "curve_fit", sometimes_runaway)
+    monkeypatch.setattr(pred, "_sine", counted)
     level = get_level("hard")
     robot = Robot(load_dir(), level)
     game = Game(level, robot, seed=0)
+    per_step = []
     for _ in range(1000):  # 20 s: fits run from 1.5 s of history on
+        before = evaluations[0]
         game.step()
+        per_step.append(evaluations[0] - before)
     times = np.array(game._compute)
     assert robot.predictor.overruns > 0
-    # Unbounded, one slow fit would take its 200 evaluations x 1 ms = 200 ms and more. With the
-    # deadline the steps stay inside the 20 ms period; the max allows a shared host's hiccup.
+    # Each fit's last rms evaluation runs outside the count: a few per step at most.
+    assert max(per_step) <= pred.CYCLE_EVALUATIONS + 12
+    # 400 evaluations of a 500-sample sine take a few ms here; the step stays inside its 20 ms
+    # period, and the max allows a shared host's hiccup.
     assert np.percentile(times, 99) < 0.020
     assert times.max() < 0.100, f"slowest step {times.max() * 1e3:.1f} ms"
     assert len(robot.predictor.fits) == 3  # every goalie has a fit to predict with
