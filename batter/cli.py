@@ -1,12 +1,17 @@
-"""What every command line tool here shares: one-line errors with exit code 2."""
+"""What every command line tool here shares: one-line errors with exit code 2, and an end
+without a traceback on Ctrl-C, SIGTERM or a closed pipe."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
-from typing import NoReturn
+from types import FrameType
+from typing import Any, NoReturn
 
 from batter.errors import BatterError
 
@@ -28,6 +33,17 @@ def non_negative_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if v < 0:
         raise argparse.ArgumentTypeError(f"{v} is negative")
+    return v
+
+
+MAX_SEED = 2**32 - 1
+"""Largest seed any command takes: NumPy's and Optuna's generators take 32-bit seeds."""
+
+
+def seed_int(text: str) -> int:
+    v = non_negative_int(text)
+    if v > MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{v} is above the largest seed, {MAX_SEED}")
     return v
 
 
@@ -57,13 +73,61 @@ def pixel_pair(text: str) -> tuple[float, float]:
     return (vals[0], vals[1] if len(vals) == 2 else 0.0)
 
 
+EXIT_INTERRUPTED = 130
+"""Exit code after Ctrl-C or SIGTERM (128 + SIGINT)."""
+EXIT_BROKEN_PIPE = 141
+"""Exit code when the reader of stdout went away (128 + SIGPIPE), as a shell reports a program
+that the pipe killed: ``set -o pipefail`` still sees that the output was cut short."""
+
+
 def run(prog: str, body: Callable[[], int]) -> int:
-    """Run ``body``; a BatterError becomes one line on stderr and exit code 2."""
+    """Run ``body`` as a whole command, and return its exit code:
+
+    - a BatterError is one line on stderr, exit code 2;
+    - Ctrl-C, or SIGTERM (treated as Ctrl-C, so cleanup runs), is one line, exit code 130;
+    - stdout closed by its reader (``batter-play | head -1``) ends the command quietly, exit
+      code 141; its outputs are not written, as for any interrupted run.
+    """
+    previous = _terminate_as_interrupt()
     try:
-        return body()
+        code = body()
+        sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
+        return code
     except BatterError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # As Python's documentation advises: what is still buffered goes nowhere, instead of
+        # failing again when the interpreter flushes stdout on exit.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):  # stdout is no file descriptor (captured, replaced)
+            pass
+        return EXIT_BROKEN_PIPE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _on_terminate(signum: int, frame: FrameType | None) -> None:
+    # Whatever Ctrl-C does now, SIGTERM does: a search's gentle stop, or KeyboardInterrupt.
+    handler = signal.getsignal(signal.SIGINT)
+    if callable(handler):
+        handler(signal.SIGINT, frame)
+    else:
+        raise KeyboardInterrupt
+
+
+def _terminate_as_interrupt() -> Any:
+    """Route SIGTERM to the SIGINT handler; return the handler to restore, if one was replaced.
+    A SIGTERM that the parent ignores stays ignored; outside the main thread nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        return None
+    return signal.signal(signal.SIGTERM, _on_terminate)

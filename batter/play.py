@@ -1,7 +1,8 @@
 """``batter-play``: play one whole game of Event C headless, and print how each ball went.
 
-batter-play --level hard [--seed N] [--rules final|report] [--trace FILE.csv]
-            [--omniscient] [--strokes DIR] [--viewer] [--report DIR] [--video FILE]
+batter-play --level hard [--seed N | --seeds A:B [--jobs N]] [--rules final|report]
+            [--trace FILE.csv] [--omniscient] [--strokes DIR|TABLE ...] [--viewer]
+            [--report DIR] [--video FILE]
             [--challenge none|camera|encoders|ground|all] [--camera-bias PX[,PY]]
             [--camera-tails PX] [--encoder-offset RAD] [--ground-tilt DEG] [--ground-bumps M]
 """
@@ -9,17 +10,21 @@ batter-play --level hard [--seed N] [--rules final|report] [--trace FILE.csv]
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from batter.cli import ArgumentParser, finite_float, non_negative_int, pixel_pair, run
+from batter.atomic import VIDEO_WRITERS, check_output
+from batter.cli import ArgumentParser, finite_float, pixel_pair, positive_int, run, seed_int
 from batter.errors import BatterError
+from batter.evaluate import GameSpec, new_game, parse_seeds, play_many, table_lines
 from batter.fsm import Robot
-from batter.strokes import default_dir, load_dir
-from batter.trace import TraceWriter, check_writable
+from batter.stroke_set import load_set
+from batter.strokes import default_dir
+from batter.trace import TraceWriter
 from batter.world.challenges import CHALLENGES, Challenge, get_challenge
 from batter.world.game import Game, GameResult, StepRecord
 from batter.world.levels import LEVEL_NAMES, RULES, get_level
@@ -33,8 +38,13 @@ def parser() -> ArgumentParser:
     ap = ArgumentParser(prog=PROG, description="Play one game of Event C: Robot Batter.")
     ap.add_argument("--level", required=True, help=f"one of {', '.join(LEVEL_NAMES)}")
     ap.add_argument(
-        "--seed", type=non_negative_int, default=0, help="game seed (goalie phases, camera noise)"
+        "--seed", type=seed_int, default=0, help="game seed (goalie phases, camera noise)"
     )
+    ap.add_argument(
+        "--seeds",
+        help="play many games, seeds A to B-1 (A:B), on all cores, and print a table of them",
+    )
+    ap.add_argument("--jobs", type=positive_int, help="processes for --seeds (default: all cores)")
     ap.add_argument("--rules", default="final", help=f"one of {', '.join(RULES)} (default final)")
     ap.add_argument("--trace", type=Path, help="write one CSV row per control step here")
     ap.add_argument(
@@ -43,7 +53,10 @@ def parser() -> ArgumentParser:
     ap.add_argument(
         "--strokes",
         type=Path,
-        help="directory of stroke tables (default strokes/, or strokes/<challenge> if it exists)",
+        nargs="+",
+        metavar="DIR|TABLE",
+        help="stroke directories or tables, mixed in order: a later table replaces an earlier "
+        "one of the same name or target (default strokes/, or strokes/<challenge>)",
     )
     ap.add_argument(
         "--viewer", action="store_true", help="watch in MuJoCo's viewer; 'u' toggles user mode"
@@ -89,16 +102,18 @@ def play(argv: list[str] | None = None) -> int:
     level = get_level(a.level, a.rules)
     challenge = challenge_of(a)
     if a.trace is not None:
-        check_writable(a.trace)
+        check_output(a.trace, "--trace")
     if a.video is not None:
-        check_writable(a.video)
-        if a.video.suffix.lower() not in (".gif", ".mp4"):
-            raise BatterError(f"--video {a.video} must end in .gif or .mp4")
-    if a.report is not None and a.report.exists() and not a.report.is_dir():
-        raise BatterError(f"--report {a.report} exists and is not a directory")
-    tables = load_dir(a.strokes if a.strokes is not None else default_dir(a.challenge))
-    robot = Robot(tables, level)
-    game = Game(level, robot, seed=a.seed, omniscient=a.omniscient, challenge=challenge)
+        check_output(a.video, "--video", formats=VIDEO_WRITERS)
+    if a.report is not None:
+        check_output(a.report, "--report", directory=True)
+    sources = [str(p) for p in (a.strokes or [default_dir(a.challenge)])]
+    stroke_set = load_set([Path(s) for s in sources])
+    spec = GameSpec(level.name, level.rules, a.seed, tuple(sources), challenge, a.omniscient)
+    if a.seeds is not None:
+        return play_seeds(a, spec, stroke_set.replaced)
+    game, robot = new_game(spec)
+    tables = robot.strokes
     hooks: list[Callable[[StepRecord], None]] = []
     recorder = None
     if a.report is not None:
@@ -136,6 +151,8 @@ def play(argv: list[str] | None = None) -> int:
             )
 
     if not a.quiet:
+        for line in stroke_set.replaced:
+            print(f"strokes: {line}")
         print(
             f"level {level.name}, rules {level.rules}, seed {a.seed}, "
             f"challenge {challenge.name}, strokes: " + ", ".join(t.name for t in tables)
@@ -155,6 +172,8 @@ def play(argv: list[str] | None = None) -> int:
     if tty:
         print("\r", end="", file=sys.stderr)
     report_tail(result, a.quiet)
+    if not a.quiet and not any(s.swung for s in robot.shots):
+        print(f"no shot was taken: {no_shot_reason(robot)}")
     if recorder is not None and a.report is not None:
         from batter.play_report import build_play_report
 
@@ -164,6 +183,54 @@ def play(argv: list[str] | None = None) -> int:
         from batter.render import write_animation
 
         print(f"wrote {write_animation(frames, a.video, fps=50 / VIDEO_EVERY)}")
+    return 0
+
+
+def no_shot_reason(robot: Robot) -> str:
+    """Why a game ended without a swing, from what the robot saw and decided."""
+    from batter.chooser import playable
+
+    usable = [t.name for t in robot.strokes if playable(t)]
+    if not usable:
+        return (
+            f"none of the {len(robot.strokes)} stroke tables says where its ball crosses every "
+            "goalie line, so the chooser has nothing to aim with; re-measure or re-search them"
+        )
+    gave_up = len(robot.shots)
+    if gave_up:
+        return (
+            f"the robot set up {gave_up} shots and gave each up when its hole closed before the "
+            "swing; the strokes' setup may be too slow for this level"
+        )
+    return (
+        "the chooser never found a hole its strokes clear by "
+        f"{robot.config.threshold:.2f} m with {robot.config.sigma_k:g} spreads; the strokes' "
+        "spreads may be too wide, or their rest pose too far from the ball (see the play report)"
+    )
+
+
+def play_seeds(a: argparse.Namespace, spec: GameSpec, replaced: tuple[str, ...]) -> int:
+    """``--seeds``: every game of the range on all cores, a row each, then mean and minimum."""
+    for flag, value in (("--trace", a.trace), ("--video", a.video), ("--viewer", a.viewer)):
+        if value:
+            raise BatterError(f"{flag} records one game; use --seed with it, not --seeds")
+    seeds = parse_seeds(a.seeds)
+    if not a.quiet:
+        for line in replaced:
+            print(f"strokes: {line}")
+        print(
+            f"level {spec.level}, rules {spec.rules}, seeds {seeds.start}:{seeds.stop}, "
+            f"challenge {spec.challenge.name}, strokes {' '.join(spec.strokes)}"
+        )
+    specs = [dataclasses.replace(spec, seed=s) for s in seeds]
+    rows = play_many(specs, a.jobs)
+    lines = table_lines(rows)
+    for line in lines if not a.quiet else lines[-1:]:
+        print(line)
+    if a.report is not None:
+        from batter.evaluate_report import build_games_report
+
+        print(f"wrote {build_games_report(a.report, spec, rows)}")
     return 0
 
 

@@ -2,31 +2,18 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from batter.atomic import save_npz
 from batter.world.model import CONTROL_DT
 from stroke_search.measure import StrokeSpec, programs
 from stroke_search.rollout import RolloutEngine, RolloutResult, setpoints_to_ctrl
 
 RESULTS = "rollouts.npz"
 FILM = "film.npz"
-
-
-def _atomic_npz(path: Path, **arrays: np.ndarray) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz", dir=path.parent)
-    os.close(fd)
-    try:
-        np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def save_results(path: Path, groups: dict[str, list[tuple[str, RolloutResult]]]) -> None:
@@ -51,7 +38,7 @@ def save_results(path: Path, groups: dict[str, list[tuple[str, RolloutResult]]])
             lengths = np.array([len(p) for p in r.paths])
             arrays[f"{key}/path_lengths"] = lengths
             arrays[f"{key}/paths"] = np.concatenate(r.paths) if lengths.sum() else np.zeros((0, 3))
-    _atomic_npz(path, **arrays)
+    save_npz(path, **arrays)
 
 
 def load_results(path: Path) -> dict[str, list[tuple[str, RolloutResult]]]:
@@ -106,7 +93,7 @@ def replay_qpos(engine: RolloutEngine, spec: StrokeSpec, seconds: float = 2.5) -
 
 
 def save_film(path: Path, qpos: np.ndarray) -> None:
-    _atomic_npz(path, qpos=qpos, dt=np.array(CONTROL_DT))
+    save_npz(path, qpos=qpos, dt=np.array(CONTROL_DT))
 
 
 def load_film(path: Path) -> np.ndarray:

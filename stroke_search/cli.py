@@ -17,7 +17,7 @@ from pathlib import Path
 
 import optuna
 
-from batter.cli import ArgumentParser, non_negative_int, positive_int, run
+from batter.cli import ArgumentParser, positive_int, run, seed_int
 from batter.errors import BatterError
 from batter.strokes import StrokeTable, load, save
 from stroke_search.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
@@ -61,7 +61,7 @@ def parser() -> ArgumentParser:
     ap.add_argument("--rollouts", type=positive_int, help="noisy rollouts per trial (default 32)")
     ap.add_argument("--noise", help="noise preset (default 'default'); see docs")
     ap.add_argument("--sampler", help="tpe (default), cmaes or random")
-    ap.add_argument("--seed", type=non_negative_int, help=f"0..{MAX_SEED} (default 0)")
+    ap.add_argument("--seed", type=seed_int, help=f"0..{MAX_SEED} (default 0)")
     ap.add_argument(
         "--storage",
         help="RDB URL (sqlite:///f.db, postgresql://...); default a journal file in --out",

@@ -1,7 +1,7 @@
-"""Re-measure stroke tables in our world, optionally moving them to another rest pose.
+"""``batter-remeasure``: measure stroke tables again, optionally from another rest pose.
 
-    python -m stroke_search.remeasure DIR [--rest ready|home] [--rollouts 64] [--noise default]
-                                         [--out DIR]
+    batter-remeasure TABLE|DIR ... [--rest ready|home] [--rollouts 64] [--noise NAME]
+                     [--seed 1] [--out DIR]
 
 The swing (prestroke -> poststroke -> prerecovery) is kept; the moves from and back to the
 rest pose get frame counts for the new rest; every figure of the table is measured again.
@@ -15,16 +15,18 @@ from pathlib import Path
 import numpy as np
 
 from batter.cli import ArgumentParser, non_negative_int, positive_int, run
-from batter.errors import choose
+from batter.errors import BatterError, choose
 from batter.motion import frames_for_move
-from batter.strokes import StrokeTable, load_dir, save
+from batter.strokes import StrokeTable, load, save
 from batter.world import tx90l
 from stroke_search.cost import stroke_cost
 from stroke_search.measure import StrokeSpec, measure
-from stroke_search.noise import get_preset
+from stroke_search.noise import PRESETS, get_preset
 from stroke_search.rollout import RolloutEngine
 
 RESTS = {"ready": tx90l.READY, "home": tx90l.HOME}
+MAX_ROLLOUTS = 1024
+"""Most rollouts per table: each holds a ball path in memory."""
 
 
 def moved(table: StrokeTable, rest: np.ndarray) -> StrokeSpec:
@@ -64,18 +66,40 @@ def remeasure(
 
 def main(argv: list[str] | None = None) -> int:
     def body() -> int:
-        ap = ArgumentParser(prog="remeasure", description=__doc__.splitlines()[0])
-        ap.add_argument("directory", type=Path)
-        ap.add_argument("--rest", default="ready")
+        ap = ArgumentParser(prog="batter-remeasure", description=__doc__.splitlines()[0])
+        ap.add_argument("sources", type=Path, nargs="+", help="stroke tables or directories")
+        ap.add_argument("--rest", default="ready", help="ready (default) or home")
         ap.add_argument("--rollouts", type=positive_int, default=64)
-        ap.add_argument("--noise", default="default")
+        ap.add_argument("--noise", help="noise preset (default: each table's own, or 'default')")
         ap.add_argument("--seed", type=non_negative_int, default=1)
-        ap.add_argument("--out", type=Path)
+        ap.add_argument("--out", type=Path, help="directory to write into (default: in place)")
         a = ap.parse_args(argv)
         rest = RESTS[choose("rest pose", a.rest, RESTS)]
-        tables = remeasure(load_dir(a.directory), rest, a.noise, a.rollouts, a.seed)
-        out = a.out or a.directory
+        if a.rollouts > MAX_ROLLOUTS:
+            raise BatterError(f"--rollouts {a.rollouts} must be within 1..{MAX_ROLLOUTS}")
+        found: list[tuple[Path, StrokeTable]] = []
+        for src in a.sources:
+            if src.is_dir():
+                found += [(p.parent, load(p)) for p in sorted(src.glob("*.json")) if p.is_file()]
+            else:
+                found.append((src.parent, load(src)))
+        if not found:
+            raise BatterError("no stroke tables (*.json) in " + ", ".join(map(str, a.sources)))
+
+        def noise_of(t: StrokeTable) -> str:
+            return (
+                get_preset(a.noise).name
+                if a.noise
+                else (t.noise if t.noise in PRESETS else "default")
+            )
+
+        tables = []
+        for noise in sorted({noise_of(t) for _, t in found}):
+            part = [t for _, t in found if noise_of(t) == noise]
+            tables += remeasure(part, rest, noise, a.rollouts, a.seed)
+        where = {t.name: d for d, t in found}
         for t in tables:
+            out = a.out or where[t.name]
             save(t, out / f"{t.name}.json")
             g = t.crossings[-1]
             print(
@@ -84,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             )
         return 0
 
-    return run("remeasure", body)
+    return run("batter-remeasure", body)
 
 
 if __name__ == "__main__":

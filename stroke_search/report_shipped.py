@@ -8,9 +8,9 @@ All strokes are rolled out under the same noise draws, so the comparison is fair
 from __future__ import annotations
 
 import html
-import json
 from pathlib import Path
 
+from batter.atomic import write_json
 from batter.cli import ArgumentParser, positive_int, run
 from batter.htmlpage import write_page
 from batter.strokes import DEFAULT_DIR, load_dir
@@ -69,7 +69,8 @@ def build(out: Path, rollouts: int, noise: str, seed: int = 7) -> dict[str, obje
             for r, s in zip(rows, specs, strict=True)
         ],
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    # A stroke whose balls never reach the goal line has NaN there, as Python's json reads it.
+    write_json(out / "summary.json", summary, strict=False, indent=1)
     body = (
         f"<p>{len(shipped)} shipped strokes and {len(hand)} hand-tuned ones, {rollouts} rollouts each "
         f"under noise <b>{html.escape(noise)}</b> (the same draws for all).</p>"

@@ -135,9 +135,11 @@ def judge(
                 f"the shipped {shipped.name} is better for this target "
                 f"({shipped.cost:.3f} < {winner.cost:.3f})"
             )
+        elif winner.cost == shipped.cost:
+            notes.append(f"as good as the shipped {shipped.name} (cost {shipped.cost:.3f})")
         else:
             notes.append(
-                f"better than the shipped {shipped.name} ({winner.cost:.3f} <= {shipped.cost:.3f})"
+                f"better than the shipped {shipped.name} ({winner.cost:.3f} < {shipped.cost:.3f})"
             )
     advice = ""
     if problems or (shipped is not None and winner.cost > shipped.cost):

@@ -9,6 +9,7 @@ from optuna.trial import TrialState
 from postgres import binaries, server
 
 from stroke_search import workers
+from stroke_search.config import SearchConfig
 
 pytestmark = pytest.mark.skipif(
     binaries() is None, reason="needs Debian's postgresql (the README's test command installs it)"
@@ -21,7 +22,7 @@ def test_three_workers_share_one_study_and_its_budget(tmp_path):
         args = [sys.executable, "-m", "stroke_search.cli", "--target", "left", "--trials", "30"]
         args += ["--rollouts", "2", "--batch", "3", "--storage", url, "--resume", "--quiet"]
         procs = run_workers(args, 3, tmp_path)
-        study = optuna.load_study(study_name="left-tpe-default-r2-s0", storage=url)
+        study = optuna.load_study(study_name=SearchConfig("left", 0.6, 1, rollouts=2).study_name, storage=url)
         trials = study.trials
         # Exactly the budget, however the workers interleaved; nothing left running.
         assert workers.counted(study) == 30

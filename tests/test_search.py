@@ -50,7 +50,8 @@ def test_same_seed_same_trials_and_resume(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     for out in (a, b):
         assert main(["--target", "left", *TINY, "--seed", "3", "--out", str(out), "--quiet"]) == 0
-    name = "left-tpe-default-r4-s3"
+    name = json.loads((a / "summary.json").read_text())["study"]
+    assert name == SearchConfig("left", 0.6, 8, rollouts=4, seed=3).study_name
     assert trial_params(a, name) == trial_params(b, name)
     # --resume continues the same study up to the new trial count.
     assert (
@@ -104,7 +105,9 @@ def test_sqlite_storage_and_other_samplers(tmp_path):
         r = run_search(cfg)
         assert len(r.study.trials) == 6
     names = optuna.get_all_study_names(url)
-    assert sorted(names) == ["center-cmaes-default-r2-s0", "center-random-default-r2-s0"]
+    assert sorted(names) == sorted(
+        SearchConfig("center", 0.0, 6, rollouts=2, sampler=s).study_name for s in ("cmaes", "random")
+    )
 
 
 @pytest.mark.parametrize(
@@ -160,7 +163,7 @@ def test_warm_start_tries_the_given_stroke_first(tmp_path):
     warm = ["--warm-start", str(DEFAULT_DIR / "search_center.json")]
     code = main(["--target", "center", *TINY, "--out", str(out), "--quiet", *warm])
     assert code == 0
-    first = trial_params(out, "center-tpe-default-r4-s0")[0]
+    first = trial_params(out, json.loads((out / "summary.json").read_text())["study"])[0]
     assert first[0] == 0 and first[2] == pytest.approx(params)
     with pytest.raises(Exception, match="records no search parameters"):
         from stroke_search.remeasure_hand import HAND_DIR
@@ -171,6 +174,9 @@ def test_warm_start_tries_the_given_stroke_first(tmp_path):
 def test_targets():
     assert parse_target("left") == ("left", 0.6)
     assert parse_target("-0.35") == ("y-0.35", -0.35)
+    # Targets that round to the same two decimals keep names (and studies) of their own.
+    assert parse_target("0.351")[0] == "y+0.351" != parse_target("0.35")[0]
+    assert SearchConfig("y+0.351", 0.351, 1).study_name != SearchConfig("y+0.35", 0.35, 1).study_name
 
 
 @pytest.mark.slow
@@ -204,7 +210,7 @@ def test_ctrl_c_keeps_what_is_done(tmp_path):
             try:
                 done = [
                     t
-                    for _, t, _ in trial_params(out, "center-tpe-default-r4-s0")
+                    for _, t, _ in trial_params(out, SearchConfig("center", 0.0, 1, rollouts=4).study_name)
                     if t == "COMPLETE"
                 ]
             except KeyError:  # the study is not created yet
@@ -240,7 +246,7 @@ def test_two_workers_share_one_study(tmp_path):
         "--quiet",
     )
     run_workers(args, 2, tmp_path, timeout=300)
-    study = optuna.load_study(study_name="center-tpe-default-r2-s0", storage=url)
+    study = optuna.load_study(study_name=SearchConfig("center", 0.0, 1, rollouts=2).study_name, storage=url)
     # Exactly the budget finished; a trial asked past it is failed as over budget at once.
     from stroke_search import workers
 

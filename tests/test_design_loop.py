@@ -1,0 +1,167 @@
+"""The design loop: what batter-search writes plays as it is, mixes with the shipped set,
+and a resume can neither mix studies nor overwrite a run it refuses."""
+
+import hashlib
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from batter.strokes import DEFAULT_DIR, load
+from batter.world import tx90l
+from stroke_search.cli import main
+
+TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet"]
+
+
+def search_cmd(*args):
+    return [sys.executable, "-m", "stroke_search.cli", *args]
+
+
+def play_cmd(*args):
+    return [sys.executable, "-m", "batter.play", *args]
+
+
+def digest(folder):
+    """Every file's bytes under ``folder``: what a refused run must leave as it was."""
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("loop") / "left"
+    assert main(["--target", "left", *TINY, "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.slow
+def test_a_search_table_rests_where_the_robot_waits_and_mixes_with_the_shipped(tiny_run):
+    table = load(tiny_run / "strokes" / "search_left.json")
+    np.testing.assert_allclose(table.pose("postrecovery"), tx90l.READY)
+    assert table.provenance["measured_from"] == "ready"
+    summary = json.loads((tiny_run / "summary.json").read_text())
+    assert summary["verdict"]["winner"]["name"] == "search_left"
+    r = subprocess.run(
+        play_cmd("--level", "easy", "--strokes", str(DEFAULT_DIR), str(tiny_run / "strokes")),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert f"{tiny_run / 'strokes' / 'search_left.json'} replaces" in r.stdout
+    assert "score:" in r.stdout
+    # Alone, it plays as it is.
+    r = subprocess.run(
+        play_cmd("--level", "easy", "--quiet", "--strokes", str(tiny_run / "strokes")),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0 and r.stdout.startswith("score:"), r.stderr
+
+
+@pytest.mark.slow
+def test_resume_refuses_conflicts_writing_nothing_and_continues_matching_ones(tiny_run):
+    before = digest(tiny_run)
+    for extra in (
+        ["--rollouts", "8"],
+        ["--noise", "high"],
+        ["--rest", "ready"],
+        ["--target", "right"],
+        ["--seed", "1"],
+    ):
+        r = subprocess.run(
+            search_cmd("--out", str(tiny_run), "--resume", *extra),
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert r.returncode == 2, (extra, r.stderr)
+        assert len(r.stderr.strip().splitlines()) == 1 and extra[0] in r.stderr
+        assert digest(tiny_run) == before, extra
+    # A new run over it, without --resume, is refused the same way.
+    r = subprocess.run(
+        search_cmd("--target", "left", *TINY, "--out", str(tiny_run)),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2 and "--resume" in r.stderr and digest(tiny_run) == before
+    # Matching arguments (or none) continue the same study.
+    r = subprocess.run(
+        search_cmd("--out", str(tiny_run), "--resume", "--trials", "12", "--quiet"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "resuming study" in r.stderr and "12 trials done" in r.stderr
+    summary = json.loads((tiny_run / "summary.json").read_text())
+    assert summary["trials"] == 12
+    assert json.loads((tiny_run / "config.json").read_text())["rollouts"] == 4
+
+
+@pytest.mark.slow
+def test_a_set_in_one_command(tmp_path):
+    out = tmp_path / "set"
+    code = main(["--targets", "left,-0.35", *TINY, "--out", str(out)])
+    assert code == 0
+    names = sorted(p.name for p in (out / "strokes").glob("*.json"))
+    assert names == ["search_left.json", "search_y-0.35.json"]
+    for target in ("left", "y-0.35"):
+        assert (out / target / "config.json").is_file()
+    page = (out / "report" / "index.html").read_text()
+    assert "this set" in page and "shipped" in page and "hand-tuned" in page
+    assert "Verdicts" in page
+
+
+def test_a_search_with_nothing_playable_writes_no_table(tmp_path, monkeypatch, capsys):
+    from stroke_search import search
+
+    monkeypatch.setattr(search, "_playable", lambda t: False)
+    out = tmp_path / "o"
+    code = main(
+        [
+            "--target",
+            "left",
+            "--trials",
+            "4",
+            "--rollouts",
+            "2",
+            "--batch",
+            "4",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "no playable stroke" in err[0]
+    assert not (out / "strokes").exists()
+    json.loads((out / "summary.json").read_text())  # strict JSON, still written
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--target", "left", "--seed", str(2**32)], "largest seed"),
+        (["--target", "left", "--rollouts", "1000000000"], "1..1024"),
+        (["--target", "left", "--trials", "10000000"], "1..100000"),
+        (["--targets", "left,left"], "more than once"),
+        (["--target", "left", "--target", "right", "--set"], "not allowed"),
+    ],
+)
+def test_bounds_are_refused_before_anything_is_written(tmp_path, args, message):
+    out = tmp_path / "o"
+    r = subprocess.run(
+        search_cmd(*args, "--out", str(out)), capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()

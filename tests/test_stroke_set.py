@@ -1,0 +1,81 @@
+"""Mixing stroke sources for a game: later tables replace earlier ones, clashes name files,
+and a table at another rest pose is refused with the command that fixes it."""
+
+import json
+import shlex
+import subprocess
+import sys
+
+import pytest
+
+from batter.errors import BatterError
+from batter.stroke_set import load_set
+from batter.strokes import DEFAULT_DIR, load
+from stroke_search.remeasure_hand import HAND_DIR
+
+
+def copy_table(src, dst, **changes):
+    data = json.loads(src.read_text())
+    data.update(changes)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    dst.write_text(json.dumps(data))
+    return dst
+
+
+def test_a_later_table_replaces_one_of_the_same_name(tmp_path):
+    mine = copy_table(DEFAULT_DIR / "search_left.json", tmp_path / "mine" / "search_left.json")
+    s = load_set([DEFAULT_DIR, mine.parent])
+    by_name = {e.table.name: e.path for e in s.entries}
+    assert by_name["search_left"] == mine
+    assert len(s.entries) == len(list(DEFAULT_DIR.glob("*.json")))
+    assert s.replaced == (f"{mine} replaces {DEFAULT_DIR / 'search_left.json'}",)
+
+
+def test_a_later_table_replaces_one_of_the_same_target(tmp_path):
+    mine = copy_table(DEFAULT_DIR / "search_left.json", tmp_path / "my_left.json", name="my_left")
+    s = load_set([DEFAULT_DIR, mine])
+    names = {e.table.name for e in s.entries}
+    assert "my_left" in names and "search_left" not in names
+    # The other way round, the shipped one wins.
+    back = load_set([mine, DEFAULT_DIR])
+    assert "search_left" in {e.table.name for e in back.entries}
+
+
+def test_two_tables_of_one_name_in_one_source_name_both_files(tmp_path):
+    a = copy_table(DEFAULT_DIR / "search_left.json", tmp_path / "d" / "a.json")
+    b = copy_table(DEFAULT_DIR / "search_left.json", tmp_path / "d" / "b.json")
+    with pytest.raises(BatterError) as e:
+        load_set([a.parent])
+    assert str(a) in str(e.value) and str(b) in str(e.value)
+
+
+def test_another_rest_pose_is_refused_with_a_command_that_fixes_it(tmp_path):
+    hand = HAND_DIR / "hand_left.json"
+    with pytest.raises(BatterError) as e:
+        load_set([DEFAULT_DIR, hand])
+    msg = str(e.value)
+    assert str(hand) in msg and "HOME" in msg and "READY" in msg
+    command = msg.split("Re-measure it from there: ")[1]
+    args = shlex.split(command)
+    assert args[0] == "batter-remeasure"
+    out = tmp_path / "fixed"
+    args[args.index("--out") + 1] = str(out)
+    r = subprocess.run(
+        [sys.executable, "-m", "stroke_search.remeasure", *args[1:], "--rollouts", "4"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    fixed = out / "hand_left.json"
+    assert load(fixed).provenance["remeasured"]["rollouts"] == 4
+    s = load_set([DEFAULT_DIR, fixed])  # now it mixes
+    assert "hand_left" in {e.table.name for e in s.entries}
+
+
+def test_a_missing_source_is_one_error(tmp_path):
+    with pytest.raises(BatterError, match="does not exist"):
+        load_set([tmp_path / "nowhere"])
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(BatterError, match="no stroke tables"):
+        load_set([tmp_path / "empty"])

@@ -1,0 +1,44 @@
+"""The verdict on a search's winner: plain words when it is not good enough to play."""
+
+import math
+
+from stroke_search.verdict import ON_TARGET, Standing, judge
+
+HAND = Standing("hand_left", 0.87, 0.54, 0.11, 1.0)
+SHIPPED = Standing("search_left", 0.75, 0.53, 0.025, 1.0)
+
+
+def test_an_off_target_winner_is_flagged():
+    # The short search's winner that lands at -0.45 for a target of +0.60.
+    w = Standing("search_left", 3.2, -0.45, 0.05, 0.52)
+    v = judge("left", 0.6, w, HAND, SHIPPED, 60, "strokes/search_left.json")
+    assert not v.playable
+    text = "\n".join(v.lines())
+    assert "NOT good enough to play" in text
+    assert "1.05 m off its target" in text
+    assert "costs more than the hand-tuned hand_left" in text
+    assert "--trials 500" in v.advice and "--warm-start strokes/search_left.json" in v.advice
+
+
+def test_a_good_winner_plays_and_says_how_it_compares():
+    w = Standing("search_left", 0.70, 0.58, 0.02, 1.0)
+    v = judge("left", 0.6, w, HAND, SHIPPED, 500, "x")
+    assert v.playable and not v.advice
+    assert any("better than the shipped" in n for n in v.notes)
+
+
+def test_off_target_within_its_spread_still_counts_as_on_target():
+    off = ON_TARGET + 0.05
+    w = Standing("s", 0.5, 0.6 + off, off, 1.0)  # 2 spreads cover it
+    assert judge("left", 0.6, w, None, None, 500, "x").playable
+    w = Standing("s", 0.5, 0.6 + off, 0.01, 1.0)
+    assert not judge("left", 0.6, w, None, None, 500, "x").playable
+
+
+def test_no_goal_line_crossing_is_not_playable_and_json_is_strict():
+    import json
+
+    w = Standing("s", 9.0, math.nan, math.nan, 0.0)
+    v = judge("left", 0.6, w, HAND, None, 12, "x")
+    assert not v.playable and "no rollout reached the goal line" in v.problems
+    json.dumps(v.to_json(), allow_nan=False)  # NaN became null
