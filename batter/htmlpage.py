@@ -5,6 +5,8 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
+from batter.atomic import write_text
+
 PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title>
 <style>body{{font-family:sans-serif;margin:2em;max-width:1100px}} table{{border-collapse:collapse;font-size:13px}}
@@ -26,7 +28,5 @@ window.addEventListener("load", function () {{
 
 
 def write_page(path: Path, title: str, body: str) -> None:
-    """Write a report page atomically (temporary name, then rename)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(PAGE.format(title=html.escape(title), body=body))
-    tmp.replace(path)
+    """Write a report page, whole or not at all (batter.atomic)."""
+    write_text(path, PAGE.format(title=html.escape(title), body=body))

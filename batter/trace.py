@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from pathlib import Path
 from types import TracebackType
 
-from batter.errors import BatterError
+from batter.atomic import Replacement, check_output
 from batter.world.game import StepRecord
 
 COLUMNS = (
@@ -31,41 +29,40 @@ COLUMNS = (
 
 
 def check_writable(path: Path) -> None:
-    """Raise BatterError unless a file can be created at ``path``."""
-    parent = path.resolve().parent
-    if path.is_dir():
-        raise BatterError(f"cannot write {path}: it is a directory")
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise BatterError(
-            f"cannot write {path}: directory {parent} does not exist or is not writable"
-        )
+    """Raise BatterError unless a trace can be written at ``path``."""
+    check_output(path, "trace")
 
 
 class TraceWriter:
-    """Collects rows in a temporary file beside ``path`` and renames it into place on close."""
+    """Collects rows in a temporary file beside ``path`` and puts it in place on close
+    (see batter.atomic: a special file or a link's target is written as it is)."""
 
     def __init__(self, path: Path) -> None:
         check_writable(path)
         self.path = path
-        fd, tmp = tempfile.mkstemp(
-            prefix=f".{path.name}.", suffix=".tmp", dir=path.resolve().parent
-        )
-        self._tmp = Path(tmp)
-        self._file = os.fdopen(fd, "w", newline="")
+        self._out = Replacement(path)
+        with self._out.errors():
+            try:
+                # Open for the whole game; __exit__ closes it.
+                self._file = open(self._out.tmp, "w", newline="")  # noqa: SIM115
+            except BaseException:
+                self._out.abort()
+                raise
         self._writer = csv.writer(self._file)
-        self._writer.writerow(COLUMNS)
+        self._writer.writerow(COLUMNS)  # into the file's buffer: nothing to fail yet
 
     def __call__(self, r: StepRecord) -> None:
-        self._writer.writerow(
-            [
-                f"{r.t:.2f}",
-                *(f"{v:.6f}" for v in r.ball),
-                *(f"{v:.6f}" for v in r.goalie_centre_y),
-                *(f"{v:.6f}" for v in r.q),
-                r.state,
-                f"{r.score:.4f}",
-            ]
-        )
+        with self._out.errors():
+            self._writer.writerow(
+                [
+                    f"{r.t:.2f}",
+                    *(f"{v:.6f}" for v in r.ball),
+                    *(f"{v:.6f}" for v in r.goalie_centre_y),
+                    *(f"{v:.6f}" for v in r.q),
+                    r.state,
+                    f"{r.score:.4f}",
+                ]
+            )
 
     def __enter__(self) -> TraceWriter:
         return self
@@ -73,8 +70,13 @@ class TraceWriter:
     def __exit__(
         self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
-        self._file.close()
+        try:
+            with self._out.errors():
+                self._file.close()
+        except BaseException:
+            self._out.abort()
+            raise
         if kind is None:
-            os.replace(self._tmp, self.path)
+            self._out.commit()
         else:
-            self._tmp.unlink(missing_ok=True)
+            self._out.abort()

@@ -58,7 +58,7 @@ def test_trace_and_score_line(tmp_path, capsys):
     assert float(rows[-1][0]) == pytest.approx(40.0)
     states = {r[COLUMNS.index("state")] for r in rows[1:]}
     assert "waiting" in states
-    assert not list(tmp_path.glob(".*.tmp"))  # nothing half-written left behind
+    assert not list(tmp_path.glob(".*.tmp*"))  # nothing half-written left behind
 
 
 def test_viewer_without_a_display_is_one_line():

@@ -1,0 +1,431 @@
+"""Every writer's file-system behaviour: devices, links, modes, litter, races and errors."""
+
+import errno
+import json
+import os
+import stat
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import flat
+
+from batter import atomic
+from batter.atomic import (
+    Replacement,
+    check_output,
+    clean_litter,
+    replacing,
+    save_figure,
+    save_npz,
+    write_json,
+    write_text,
+)
+from batter.errors import BatterError
+from batter.htmlpage import write_page
+from batter.strokes import load, save
+from batter.trace import COLUMNS, TraceWriter
+from batter.world.game import StepRecord
+
+
+def litter(d: Path) -> list[Path]:
+    return sorted(p for p in d.iterdir() if ".tmp" in p.name)
+
+
+def record(t: float = 0.0) -> StepRecord:
+    return StepRecord(
+        t=t,
+        ball=np.zeros(3),
+        goalie_centre_y=np.zeros(3),
+        q=np.zeros(6),
+        state="waiting",
+        score=0.0,
+    )
+
+
+def write_trace(path: Path, rows: int = 3) -> None:
+    with TraceWriter(path) as w:
+        for k in range(rows):
+            w(record(k * 0.02))
+
+
+def dead_pid() -> int:
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    p.wait()
+    return p.pid
+
+
+# Special files and links
+
+
+def test_a_trace_to_dev_null_leaves_it_a_device():
+    before = os.stat("/dev/null")
+    write_trace(Path("/dev/null"))
+    after = os.stat("/dev/null")
+    assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
+
+
+def test_every_writer_leaves_dev_null_a_device():
+    write_text("/dev/null", "x")
+    write_json("/dev/null", {"a": 1})
+    save_npz("/dev/null", a=np.arange(3))
+    save(flat(0.0), Path("/dev/null"))
+    write_page(Path("/dev/null"), "t", "b")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    assert not list(Path("/dev").glob(".null.*"))
+
+
+def test_a_fifo_is_written_in_place(tmp_path):
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    write_json(fifo, {"a": 1})
+    reader.join(10)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert json.loads(got[0]) == {"a": 1}
+    assert litter(tmp_path) == []
+
+
+def test_a_symlinked_trace_is_written_through(tmp_path):
+    (tmp_path / "real").mkdir()
+    target = tmp_path / "real" / "trace.csv"
+    target.write_text("old\n")
+    link = tmp_path / "t.csv"
+    link.symlink_to(target)
+    write_trace(link, rows=2)
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    rows = target.read_text().splitlines()
+    assert rows[0] == ",".join(COLUMNS) and len(rows) == 3
+    assert litter(tmp_path) == [] and litter(tmp_path / "real") == []
+
+
+def test_a_dangling_link_gets_its_target(tmp_path):
+    link = tmp_path / "a.json"
+    link.symlink_to(tmp_path / "b.json")
+    write_json(link, [1])
+    assert link.is_symlink() and json.loads((tmp_path / "b.json").read_text()) == [1]
+
+
+# Modes
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(1, 1))
+    ax.plot([0, 1])
+    return fig
+
+
+def _gif(path: Path) -> None:
+    from batter.render import write_animation
+
+    write_animation([np.zeros((4, 4, 3), dtype=np.uint8)] * 2, path, fps=10)
+
+
+WRITERS = {
+    "table.json": lambda p: save(flat(0.0), p),
+    "summary.json": lambda p: write_json(p, {"a": 1}),
+    "figure.png": lambda p: save_figure(_figure(), p),
+    "trace.csv": write_trace,
+    "film.gif": _gif,
+    "index.html": lambda p: write_page(p, "t", "<p>b</p>"),
+    "steps.npz": lambda p: save_npz(p, a=np.arange(3)),
+}
+
+
+@pytest.fixture
+def umask():
+    old = os.umask(0o022)
+    yield lambda m: os.umask(m)
+    os.umask(old)
+
+
+@pytest.mark.parametrize("mask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+@pytest.mark.parametrize("name", sorted(WRITERS))
+def test_new_files_follow_the_umask(tmp_path, umask, mask, mode, name):
+    umask(mask)
+    assert atomic.umask() == mask
+    p = tmp_path / name
+    WRITERS[name](p)
+    assert stat.S_IMODE(os.stat(p).st_mode) == mode
+    assert litter(tmp_path) == []
+
+
+def test_a_replaced_file_keeps_its_mode(tmp_path, umask):
+    p = tmp_path / "a.json"
+    p.write_text("{}")
+    p.chmod(0o640)
+    umask(0o000)
+    write_json(p, [1])
+    assert stat.S_IMODE(os.stat(p).st_mode) == 0o640 and json.loads(p.read_text()) == [1]
+
+
+def test_the_umask_is_read_without_changing_it(umask):
+    umask(0o027)
+    assert atomic.umask() == 0o027 and os.umask(0o027) == 0o027
+
+
+# Unique temporaries and races
+
+
+def test_two_writers_of_one_page_never_tear_it(tmp_path):
+    page = tmp_path / "index.html"
+    bodies = [f"<p>{k}</p>" * 200_000 for k in range(2)]  # 1.6 MB each
+    expected = set()
+    for k, body in enumerate(bodies):
+        write_page(page, f"w{k}", body)
+        expected.add(page.read_text())
+    torn: list[int] = []
+    failed: list[BaseException] = []
+    stop = threading.Event()
+
+    def writer(k: int) -> None:
+        try:
+            for _ in range(15):
+                write_page(page, f"w{k}", bodies[k])
+        except BaseException as e:
+            failed.append(e)
+
+    def reader() -> None:
+        while not stop.is_set():
+            if page.read_text() not in expected:
+                torn.append(1)
+
+    threads = [threading.Thread(target=writer, args=(k,)) for k in range(2)]
+    watch = threading.Thread(target=reader)
+    watch.start()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    stop.set()
+    watch.join()
+    assert not failed and not torn
+    assert page.read_text() in expected
+    assert litter(tmp_path) == []
+
+
+def test_temporary_names_are_unique_and_recognisable(tmp_path):
+    target = tmp_path / "index.html"
+    a, b = Replacement(target), Replacement(target)
+    assert a.tmp != b.tmp and a.tmp.parent == b.tmp.parent == tmp_path
+    for r in (a, b):
+        assert r.tmp.name.startswith(f".index.html.{os.getpid()}-")
+        assert r.tmp.name.endswith(".tmp.html")
+        r.abort()
+    assert litter(tmp_path) == []
+
+
+# Litter
+
+
+def _age(p: Path, seconds: float) -> Path:
+    t = time.time() - seconds
+    os.utime(p, (t, t))
+    return p
+
+
+def test_a_writer_removes_the_stale_temporaries_of_its_own_target(tmp_path):
+    dead = dead_pid()
+    names = {
+        "stale": (f".index.html.{dead}-abcd1234.tmp.html", 120),
+        "fresh": (f".index.html.{dead}-fresh123.tmp.html", 0),  # its writer may be dying
+        "alive": (f".index.html.{os.getpid()}-mine1234.tmp.html", 120),
+        "abandoned": (f".index.html.{os.getpid()}-old12345.tmp.html", 2 * 86400),
+        "other target": (f".other.html.{dead}-abcd1234.tmp.html", 120),
+        "lookalike": (f".index.html.{dead}-abcd1234.tmp.html.keep", 120),
+    }
+    paths = {}
+    for k, (name, age) in names.items():
+        paths[k] = tmp_path / name
+        paths[k].touch()
+        _age(paths[k], age)
+    write_page(tmp_path / "index.html", "t", "b")
+    gone = {k for k, p in paths.items() if not p.exists()}
+    assert gone == {"stale", "abandoned"}
+    assert (tmp_path / "index.html").read_text().startswith("<!doctype html>")
+
+
+def test_litter_of_a_killed_writer_is_cleaned_by_the_next_run(tmp_path):
+    target = tmp_path / "a.json"
+    code = (
+        "import os, sys; from batter.atomic import replacing\n"
+        f"with replacing({str(target)!r}) as tmp:\n"
+        "    tmp.write_text('half')\n"
+        "    os._exit(9)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], timeout=60)
+    assert r.returncode == 9
+    (left,) = litter(tmp_path)
+    assert clean_litter(target) == []  # too fresh to be sure its writer is gone
+    _age(left, 120)
+    write_json(target, [2])
+    assert litter(tmp_path) == [] and json.loads(target.read_text()) == [2]
+
+
+# Write errors
+
+
+def test_enospc_in_a_write_is_one_line_and_the_old_file_stays(tmp_path):
+    p = tmp_path / "a.json"
+    p.write_text("[1]\n")
+    with pytest.raises(BatterError) as e, replacing(p) as tmp:
+        tmp.write_text("[2, ")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert str(e.value) == f"cannot write {p}: No space left on device"
+    assert p.read_text() == "[1]\n" and litter(tmp_path) == []
+
+
+@pytest.mark.parametrize("call", ["fsync", "replace", "chmod"])
+def test_a_failing_commit_is_one_line_and_the_old_file_stays(tmp_path, monkeypatch, call):
+    p = tmp_path / "t.csv"
+    write_trace(p, rows=1)
+    old = p.read_text()
+
+    def fail(*args, **kwargs):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+    monkeypatch.setattr(atomic.os, call, fail)
+    with pytest.raises(BatterError, match=r"^cannot write .*t\.csv: Read-only file system$"):
+        write_trace(p, rows=5)
+    monkeypatch.undo()
+    assert p.read_text() == old and litter(tmp_path) == []
+
+
+def test_a_full_device_is_one_line():
+    with pytest.raises(BatterError, match=r"^cannot write /dev/full: No space left on device$"):
+        write_text("/dev/full", "x" * 100_000)
+    with pytest.raises(BatterError, match="/dev/full: No space left on device"):
+        write_trace(Path("/dev/full"), rows=2000)
+
+
+def test_a_stroke_table_with_nan_is_refused_before_anything_is_written(tmp_path):
+    import dataclasses
+
+    p = tmp_path / "a.json"
+    save(flat(0.0), p)
+    before = p.read_text()
+    with pytest.raises(BatterError, match="success_rate"):
+        save(dataclasses.replace(flat(0.0), success_rate=float("nan")), p)
+    bad_provenance = dataclasses.replace(flat(0.0), provenance={"x": float("inf")})
+    with pytest.raises(BatterError, match="cannot write stroke table"):
+        save(bad_provenance, p)
+    assert p.read_text() == before and litter(tmp_path) == []
+    with pytest.raises(BatterError, match="Out of range float"):
+        write_json(tmp_path / "b.json", {"x": float("nan")})
+    assert not (tmp_path / "b.json").exists()
+
+
+def test_unmeasured_crossings_are_null_on_disk_and_nan_in_memory(tmp_path):
+    import dataclasses
+    import math
+
+    from batter.strokes import Crossing
+
+    t = flat(0.0)
+    unreached = Crossing(3.25, math.nan, math.nan, math.nan, math.nan, 0.0)
+    t = dataclasses.replace(t, crossings=(*t.crossings[:3], unreached), contact_time=math.nan)
+    save(t, tmp_path / "a.json")
+    d = json.loads((tmp_path / "a.json").read_text())
+    assert d["crossings"][3]["t"] is None and d["contact_time"] is None
+    back = load(tmp_path / "a.json")
+    assert math.isnan(back.crossings[3].y) and math.isnan(back.contact_time)
+    assert back.crossings[:3] == t.crossings[:3]
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda d: d / "sub", "is a directory"),
+        (lambda d: d / "file" / "x.json", "Not a directory"),
+    ],
+)
+def test_a_path_that_cannot_be_a_file_is_one_line(tmp_path, make, message):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "file").write_text("")
+    with pytest.raises(BatterError, match=message) as e:
+        write_json(make(tmp_path), [1])
+    assert "\n" not in str(e.value) and ".tmp" not in str(e.value)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only directories")
+def test_an_unwritable_directory_is_one_line(tmp_path):
+    d = tmp_path / "ro"
+    d.mkdir()
+    d.chmod(0o555)
+    try:
+        with pytest.raises(BatterError, match="Permission denied"):
+            write_json(d / "a.json", [1])
+        with pytest.raises(BatterError, match="not writable"):
+            check_output(d / "a.json", "--x")
+    finally:
+        d.chmod(0o755)
+
+
+# Checks before work
+
+
+@pytest.mark.parametrize(
+    "path, kwargs, message",
+    [
+        ("file/under.csv", {}, "file is a file, not a directory"),
+        ("file/deeper/under.csv", {}, "file is a file, not a directory"),
+        ("missing/t.csv", {}, "does not exist"),
+        ("dir", {}, "it is a directory"),
+        ("file", {"directory": True}, "exists and is not a directory"),
+        ("file/report", {"directory": True}, "file is a file, not a directory"),
+        ("/proc/x", {"directory": True}, "cannot create files in /proc"),
+        ("/proc/x.csv", {}, "cannot create files in /proc"),
+        ("v.avi", {"formats": atomic.VIDEO_WRITERS}, "must end in .gif or .mp4"),
+    ],
+)
+def test_check_output_refuses(tmp_path, path, kwargs, message):
+    (tmp_path / "file").write_text("")
+    (tmp_path / "dir").mkdir()
+    p = Path(path) if path.startswith("/") else tmp_path / path
+    with pytest.raises(BatterError, match=message) as e:
+        check_output(p, "--out", **kwargs)
+    assert str(e.value).startswith(f"cannot write --out {p}: ")
+    assert litter(tmp_path) == []
+
+
+def test_check_output_accepts(tmp_path):
+    (tmp_path / "dir").mkdir()
+    check_output(tmp_path / "new.csv", "--trace")
+    check_output(tmp_path / "dir", "--report", directory=True)
+    check_output(tmp_path / "a" / "b", "--report", directory=True)
+    check_output(Path("/dev/null"), "--trace")
+    check_output(tmp_path / "v.gif", "--video", formats=atomic.VIDEO_WRITERS)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir"]
+
+
+def test_an_mp4_needs_ffmpeg(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(BatterError, match="needs ffmpeg"):
+        check_output(tmp_path / "v.mp4", "--video", formats=atomic.VIDEO_WRITERS)
+    fake = tmp_path / "ffmpeg"
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    check_output(tmp_path / "v.mp4", "--video", formats=atomic.VIDEO_WRITERS)
+
+
+def test_a_read_only_file_system_is_refused(tmp_path, monkeypatch):
+    real = os.statvfs
+
+    class ReadOnly:
+        def __init__(self, st):
+            self.f_flag = st.f_flag | os.ST_RDONLY
+
+    monkeypatch.setattr(atomic.os, "statvfs", lambda p: ReadOnly(real(p)))
+    with pytest.raises(BatterError, match="read-only file system"):
+        check_output(tmp_path / "t.csv", "--trace")

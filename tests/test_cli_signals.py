@@ -1,0 +1,176 @@
+"""The commands' ends: Ctrl-C, SIGTERM, a closed pipe, and outputs refused before the game."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from batter.cli import EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, run
+from batter.errors import BatterError
+
+# What the installed batter-play runs (pyproject's [project.scripts]), without depending on the
+# scripts having been regenerated.
+PLAY = [sys.executable, "-c", "import sys; from batter.commands import play; sys.exit(play())"]
+
+
+def one_line(stderr: str) -> str:
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in stderr and "Exception" not in stderr, stderr
+    return lines[0]
+
+
+def test_run_turns_each_ending_into_one_line_and_a_code(capsys):
+    def raising(e: BaseException):
+        def body() -> int:
+            raise e
+
+        return body
+
+    assert run("p", raising(BatterError("bad"))) == 2
+    assert run("p", raising(KeyboardInterrupt())) == EXIT_INTERRUPTED
+    assert run("p", raising(BrokenPipeError())) == EXIT_BROKEN_PIPE
+    assert run("p", lambda: 0) == 0
+    assert capsys.readouterr().err.splitlines() == ["p: error: bad", "p: interrupted"]
+
+
+def test_run_treats_sigterm_as_ctrl_c_and_then_restores_it(capsys):
+    def body() -> int:
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises before this ends
+        return 0
+
+    before = signal.getsignal(signal.SIGTERM)
+    assert run("p", body) == EXIT_INTERRUPTED
+    assert signal.getsignal(signal.SIGTERM) is before
+    assert capsys.readouterr().err == "p: interrupted\n"
+
+
+def test_sigterm_inside_a_gentle_stop_is_gentle(capsys):
+    from stroke_search.interrupt import GentleStop
+
+    def body() -> int:
+        with GentleStop() as stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.01)
+            return 0 if stop.requested else 1
+
+    assert run("p", body) == 0
+
+
+def test_ctrl_c_while_the_program_is_imported_is_one_line(tmp_path, monkeypatch, capsys):
+    from batter.commands import _launch
+
+    (tmp_path / "slow_to_import.py").write_text("raise KeyboardInterrupt\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert _launch("batter-x", "slow_to_import") == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "batter-x: interrupted\n"
+
+
+def test_the_commands_are_the_thin_entry_points():
+    import tomllib
+
+    scripts = tomllib.loads(Path("pyproject.toml").read_text())["project"]["scripts"]
+    for name in ("batter-play", "batter-search", "batter-report"):
+        assert scripts[name].partition(":")[0] == "batter.commands", name
+    code = "import sys, batter.commands; print(' '.join(sorted(sys.modules)))"
+    loaded = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert not {"numpy", "mujoco", "optuna"} & set(loaded)
+
+
+def test_sigint_during_start_up_is_one_line():
+    code = (
+        "import sys; from batter.commands import play; "
+        "print('ready', file=sys.stderr, flush=True); sys.exit(play())"
+    )
+    p = subprocess.Popen(
+        [sys.executable, "-c", code, "--level", "hard"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert p.stderr is not None
+    assert p.stderr.readline() == "ready\n"
+    # Past the microseconds from that line into run(); numpy and MuJoCo take most of a second.
+    time.sleep(0.1)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == EXIT_INTERRUPTED
+    assert one_line(err) == "batter-play: interrupted"
+
+
+def _wait_for(cond, timeout=120.0):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if cond():
+            return
+        time.sleep(0.05)
+    raise AssertionError("timed out")
+
+
+def test_sigterm_mid_game_is_exit_130_one_line_and_no_trace(tmp_path):
+    trace = tmp_path / "t.csv"
+    p = subprocess.Popen(
+        [*PLAY, "--level", "easy", "--trace", str(trace)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _wait_for(lambda: any(tmp_path.glob(".t.csv.*")))  # the game has started
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == EXIT_INTERRUPTED
+    assert one_line(err) == "batter-play: interrupted"
+    assert list(tmp_path.iterdir()) == []  # no trace and no temporary
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_a_closed_pipe_ends_quietly(quiet):
+    r, w = os.pipe()
+    os.close(r)  # the reader is gone before the first line
+    p = subprocess.Popen(
+        [*PLAY, "--level", "easy", *(["--quiet"] if quiet else [])],
+        stdout=w,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    os.close(w)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == EXIT_BROKEN_PIPE and err == "", err
+
+
+def test_head_reads_one_line_and_the_game_stops_without_a_traceback():
+    cmd = " ".join(PLAY[:2]) + f' "{PLAY[2]}" --level easy | head -1; echo "${{PIPESTATUS[0]}}"'
+    r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300)
+    first, status = r.stdout.splitlines()
+    assert first.startswith("level easy") and status == str(EXIT_BROKEN_PIPE)
+    assert r.stderr == ""
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--report", "/proc/x"], "cannot create files in /proc"),
+        (["--trace", "{file}/under_a_file.csv"], "is a file, not a directory"),
+        (["--trace", "{dir}"], "it is a directory"),
+        (["--report", "{file}"], "exists and is not a directory"),
+        (["--video", "{dir}/v.avi"], "must end in .gif or .mp4"),
+    ],
+)
+def test_outputs_are_refused_before_the_game(tmp_path, args, message):
+    f = tmp_path / "file"
+    f.write_text("")
+    args = [a.format(file=f, dir=tmp_path) for a in args]
+    start = time.time()
+    r = subprocess.run(
+        [*PLAY, "--level", "hard", *args], capture_output=True, text=True, timeout=60
+    )
+    took = time.time() - start
+    assert r.returncode == 2 and message in one_line(r.stderr), r.stderr
+    assert took < 5  # the start-up takes about a second, a game several
+    assert r.stdout == ""  # not even the game's first line
