@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from batter.atomic import replacing, save_figure
+from batter.atomic import save_figure, save_npz, write_json
 from batter.errors import BatterError
 from batter.fsm import STATES, Robot
 from batter.htmlpage import write_page
@@ -53,16 +53,14 @@ class PlayRecorder:
         self.state.append(STATES.index(r.state) if r.state in STATES else -1)
 
     def save(self, out: Path, result: GameResult) -> None:
-        out.mkdir(parents=True, exist_ok=True)
-        with replacing(out / "steps.npz") as tmp:
-            np.savez_compressed(
-                tmp,
-                t=np.array(self.t),
-                true_y=np.array(self.true_y),
-                pred_y=np.array(self.pred_y),
-                state=np.array(self.state),
-                horizon=np.array(self.horizon),
-            )
+        save_npz(
+            out / "steps.npz",
+            t=np.array(self.t),
+            true_y=np.array(self.true_y),
+            pred_y=np.array(self.pred_y),
+            state=np.array(self.state),
+            horizon=np.array(self.horizon),
+        )
         play = {
             "level": result.level.name,
             "rules": result.level.rules,
@@ -98,9 +96,8 @@ class PlayRecorder:
             "challenge": self._challenge(),
             "learned": self._learned(),
         }
-        tmp = out / ".play.json.tmp"
-        tmp.write_text(json.dumps(play, indent=1))
-        tmp.replace(out / "play.json")
+        # A stroke's unreached line has NaN crossing times, which Python's json reads back.
+        write_json(out / "play.json", play, strict=False, indent=1)
 
     def _challenge(self) -> dict[str, Any]:
         g = self.game

@@ -9,11 +9,11 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from batter.atomic import VIDEO_WRITERS, replacing
 from batter.errors import BatterError
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -66,29 +66,31 @@ class FrameRenderer:
 
 
 def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
-    """Write frames as a GIF (Pillow) or an MP4 (ffmpeg), atomically."""
+    """Write frames as a GIF (Pillow) or an MP4 (ffmpeg), whole or not at all (batter.atomic)."""
     from PIL import Image
 
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
-        raise BatterError(f"video {path} must end in .gif or .mp4")
+    if suffix not in VIDEO_WRITERS:
+        raise BatterError(f"video {path} must end in {' or '.join(VIDEO_WRITERS)}")
     if not frames:
         raise BatterError("no frames to write")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
+    ffmpeg = shutil.which("ffmpeg") or ""
+    if suffix == ".mp4" and not ffmpeg:
+        raise BatterError("an .mp4 video needs ffmpeg on the PATH; ask for a .gif instead")
+    with replacing(path) as tmp:
+        # Formats named, not guessed from the name: a link's target or a device has no suffix.
         if suffix == ".gif":
             images = [Image.fromarray(f) for f in frames]
             images[0].save(
-                tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=images[1:],
+                duration=int(1000 / fps),
+                loop=0,
             )
         else:
-            ffmpeg = shutil.which("ffmpeg")
-            if ffmpeg is None:
-                raise BatterError("an .mp4 video needs ffmpeg on the PATH; ask for a .gif instead")
             h, w, _ = frames[0].shape
             proc = subprocess.run(
                 [
@@ -108,6 +110,8 @@ def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
                     "-",
                     "-pix_fmt",
                     "yuv420p",
+                    "-f",
+                    "mp4",
                     str(tmp),
                 ],
                 input=b"".join(f.tobytes() for f in frames),
@@ -115,7 +119,4 @@ def write_animation(frames: list[np.ndarray], path: Path, fps: float) -> Path:
             )
             if proc.returncode != 0:
                 raise BatterError(f"ffmpeg failed to write {path}")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path

@@ -78,7 +78,7 @@ def _study(out, name):
 @pytest.mark.slow
 def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     out = tmp_path / "run"
-    name = "center-tpe-default-r4-s0"
+    name = SearchConfig("center", 0.0, 1, rollouts=4).study_name
     cmd = [sys.executable, "-m", "stroke_search.cli", "--target", "center", "--trials", "60"]
     cmd += ["--rollouts", "4", "--batch", "2", "--out", str(out), "--quiet"]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -109,7 +109,7 @@ def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     lost = [t for t in study.trials if t.state == TrialState.FAIL]
     assert all(t.user_attrs.get("reason") == "worker lost" for t in lost)
     assert (out / "strokes" / "search_center.json").is_file()
-    assert not list(out.rglob("*.tmp"))
+    assert not list(out.rglob(".*.tmp*"))
 
 
 def test_a_torn_journal_line_is_cut_off_and_the_study_survives(tmp_path):
