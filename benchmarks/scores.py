@@ -15,17 +15,14 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import numpy as np
 
-from batter.fsm import Robot
-from batter.strokes import default_dir, load_dir
+from batter.evaluate import GameSpec, play_many
+from batter.strokes import default_dir
 from batter.world.challenges import Challenge, get_challenge
-from batter.world.game import Game
-from batter.world.levels import get_level
 
 
 def challenge_of(spec: str) -> Challenge:
@@ -37,19 +34,6 @@ def challenge_of(spec: str) -> Challenge:
         k, v = c.split("=", 1)
         values[k] = tuple(float(x) for x in v.split("/")) if "/" in v else float(v)
     return get_challenge(name).with_overrides(**values)
-
-
-def one_game(job: tuple[str, str, str, str, int]) -> tuple[float, float, list[str]]:
-    strokes, rules, level_name, challenge, seed = job
-    level = get_level(level_name, rules)
-    r = Game(
-        level, Robot(load_dir(strokes), level), seed=seed, challenge=challenge_of(challenge)
-    ).run()
-    return (
-        r.score,
-        r.penalties.total,
-        [b.outcome.value + (f" by {b.goalie}" if b.goalie else "") for b in r.balls],
-    )
 
 
 def main() -> int:
@@ -69,27 +53,31 @@ def main() -> int:
             per[k] = v
         else:
             plain = item
-    print("| challenge | strokes | rules | level | mean | min | penalties | outcomes |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    with ProcessPoolExecutor(a.jobs) as pool:
-        for challenge in a.challenges.split(","):
-            base = challenge.split("@", 1)[0]
-            strokes = per.get(challenge, plain or str(default_dir(base)))
-            for rules in a.rules.split(","):
-                for name in a.levels.split(","):
-                    jobs = [(strokes, rules, name, challenge, s) for s in range(lo, hi)]
-                    games = list(pool.map(one_game, jobs))
-                    scores = [g[0] for g in games]
-                    outcomes: dict[str, int] = {}
-                    for g in games:
-                        for o in g[2]:
-                            outcomes[o] = outcomes.get(o, 0) + 1
-                    text = ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items()))
-                    print(
-                        f"| {challenge} | {strokes} | {rules} | {name} | {np.mean(scores):.1f} "
-                        f"| {min(scores):.0f} | {sum(g[1] for g in games):.2f} | {text} |",
-                        flush=True,
-                    )
+    print(
+        "| challenge | strokes | rules | level | mean | min | penalties | goals | blocked | wide | unplayed | first shot median / worst (s) |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for challenge in a.challenges.split(","):
+        base = challenge.split("@", 1)[0]
+        strokes = per.get(challenge, plain or str(default_dir(base)))
+        for rules in a.rules.split(","):
+            for name in a.levels.split(","):
+                specs = [
+                    GameSpec(name, rules, s, (strokes,), challenge_of(challenge))
+                    for s in range(lo, hi)
+                ]
+                rows = play_many(specs, a.jobs)
+                scores = [r.score for r in rows]
+                firsts = np.array([r.first_shot for r in rows])
+                firsts = firsts[np.isfinite(firsts)]
+                first = f"{np.median(firsts):.2f} / {firsts.max():.2f}" if firsts.size else "never"
+                print(
+                    f"| {challenge} | {strokes} | {rules} | {name} | {np.mean(scores):.1f} "
+                    f"| {min(scores):.0f} | {sum(r.penalties for r in rows):.2f} "
+                    f"| {sum(r.goals for r in rows)} | {sum(r.blocked for r in rows)} "
+                    f"| {sum(r.wide for r in rows)} | {sum(r.unplayed for r in rows)} | {first} |",
+                    flush=True,
+                )
     return 0
 
 
