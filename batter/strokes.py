@@ -178,9 +178,12 @@ def _number(v: object, what: str, lo: float, hi: float) -> float:
         _fail(f"{what} must be finite, not {v}")
     # Checked before float(): a 400-digit integer compares exactly but overflows a float.
     if not (lo <= v <= hi):
-        shown = f"{v:.6g}" if isinstance(v, float) else (str(v) if abs(v) < 10**15 else "huge")
+        shown = f"{v:.6g}" if isinstance(v, float) else _show(v)
         _fail(f"{what} = {shown} is outside [{lo:g}, {hi:g}]")
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError:  # an integer within unbounded limits, too large for a float
+        _fail(f"{what} = huge is not a finite number")
 
 
 def _integer(v: object, what: str, lo: int, hi: int) -> int:
@@ -195,8 +198,16 @@ def _label(v: object, what: str) -> str:
     if not isinstance(v, str):
         _fail(f"{what} must be a string, not {_kind(v)}")
     if NAME_PATTERN.fullmatch(v) is None:
-        _fail(f"{what} {v[:80]!r} must be 1 to 64 letters, digits or _ . + - (no leading dot)")
+        _fail(f"{what} {_show(v)} must be 1 to 64 letters, digits or _ . + - (no leading dot)")
     return v
+
+
+def _show(v: object) -> str:
+    """``v`` for a one-line message: huge or long values cut short."""
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**15:
+        return "huge"
+    text = repr(v)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _kind(v: object) -> str:
@@ -239,7 +250,7 @@ def _table(data: object) -> StrokeTable:
     d = _object(data, "top level")
     version = d.get("schema_version")
     if isinstance(version, bool) or version != SCHEMA_VERSION:
-        _fail(f"schema_version {version!r}, expected {SCHEMA_VERSION}")
+        _fail(f"schema_version {_show(version)}, expected {SCHEMA_VERSION}")
     for key in ("name", "waypoints", "frames", "crossings", "success_rate", "rollouts", "noise"):
         if key not in d:
             _fail(f"missing field {key!r}")
@@ -250,19 +261,11 @@ def _table(data: object) -> StrokeTable:
         if not isinstance(q, list) or len(q) != tx90l.N_JOINTS:
             _fail(f"waypoint {w!r} must be a list of {tx90l.N_JOINTS} numbers")
         poses[w] = [
-            _number(v, f"waypoint {w!r} joint {j + 1}", -math.inf, math.inf)
-            for j, v in enumerate(q)
-        ]
-        arr = np.array(poses[w])
-        outside = np.flatnonzero(
-            ~np.isfinite(arr) | (arr < tx90l.JOINT_LOWER) | (arr > tx90l.JOINT_UPPER)
-        )
-        if outside.size:
-            j = int(outside[0])
-            _fail(
-                f"waypoint {w!r} joint {j + 1} = {arr[j]:.4f} rad is outside "
-                f"[{tx90l.JOINT_LOWER[j]:.4f}, {tx90l.JOINT_UPPER[j]:.4f}]"
+            _number(v, f"waypoint {w!r} joint {j + 1} (rad)", lo, hi)
+            for j, (v, lo, hi) in enumerate(
+                zip(q, tx90l.JOINT_LOWER.tolist(), tx90l.JOINT_UPPER.tolist(), strict=True)
             )
+        ]
     frames = _object(d["frames"], "frames")
     counts = {k: _integer(frames.get(k), f"frames[{k!r}]", 1, MAX_FRAMES) for k in FRAME_KEYS}
     raw = d["crossings"]
@@ -276,7 +279,7 @@ def _table(data: object) -> StrokeTable:
         _fail(f"cost has {len(cost)} terms, more than {MAX_COST_TERMS}")
     kind = d.get("kind", "searched")
     if kind not in KINDS:
-        _fail(f"kind {kind!r} must be one of {', '.join(KINDS)}")
+        _fail(f"kind {_show(kind)} must be one of {', '.join(KINDS)}")
     return StrokeTable(
         name=_label(d["name"], "name"),
         waypoints=poses,
