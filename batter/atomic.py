@@ -10,7 +10,8 @@ at all, and behaves like any other program's output.
 - A new file gets the mode ``0o666 & ~umask``, as ``open(path, "w")`` would give it; a replaced
   file keeps its mode.
 - A temporary is named ``.NAME.PID-XXXXXXXX.tmpSUFFIX`` (the suffix kept for writers that go by
-  it). Writing NAME removes such temporaries of NAME that a killed earlier writer left behind.
+  it). Writing NAME removes the temporaries of NAME that killed writers left behind: those
+  whose process is gone and that were idle for a minute, and any idle for a day.
 - An OSError while writing becomes a one-line BatterError naming the file and the reason.
 
 ``check_output`` refuses, before any work is done, an output that could not be written.
@@ -28,7 +29,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any, NoReturn
 
@@ -152,9 +153,10 @@ class Replacement:
     """
 
     def __init__(self, path: Path | str) -> None:
-        self.path = Path(path)
-        self.target = Path(os.path.realpath(self.path)) if self.path.is_symlink() else self.path
+        self.path = self.target = Path(path)
         with self.errors():
+            if self.path.is_symlink():
+                self.target = Path(os.path.realpath(self.path))
             st = _stat(self.target)
             if st is not None and stat.S_ISDIR(st.st_mode):
                 raise BatterError(f"cannot write {self.path}: it is a directory")
@@ -202,7 +204,9 @@ class Replacement:
             raise
 
     def abort(self) -> None:
-        if not self.direct:
+        if self.direct:
+            return
+        with suppress(OSError):  # the error that brought us here is the one to report
             self.tmp.unlink(missing_ok=True)
 
 

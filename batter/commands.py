@@ -26,3 +26,7 @@ def search() -> int:
 
 def report() -> int:
     return _launch("batter-report", "stroke_search.report_cli")
+
+
+def remeasure() -> int:
+    return _launch("batter-remeasure", "stroke_search.remeasure")

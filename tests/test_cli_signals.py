@@ -74,7 +74,7 @@ def test_the_commands_are_the_thin_entry_points():
     import tomllib
 
     scripts = tomllib.loads(Path("pyproject.toml").read_text())["project"]["scripts"]
-    for name in ("batter-play", "batter-search", "batter-report"):
+    for name in ("batter-play", "batter-search", "batter-report", "batter-remeasure"):
         assert scripts[name].partition(":")[0] == "batter.commands", name
     code = "import sys, batter.commands; print(' '.join(sorted(sys.modules)))"
     loaded = subprocess.run(
