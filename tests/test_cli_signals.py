@@ -2,6 +2,7 @@
 
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -174,3 +175,14 @@ def test_outputs_are_refused_before_the_game(tmp_path, args, message):
     assert r.returncode == 2 and message in one_line(r.stderr), r.stderr
     assert took < 5  # the start-up takes about a second, a game several
     assert r.stdout == ""  # not even the game's first line
+
+
+def test_a_trace_to_dev_null_plays_and_leaves_the_device():
+    r = subprocess.run(
+        [*PLAY, "--level", "hard", "--quiet", "--trace", "/dev/null"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0 and r.stdout.startswith("score: "), r.stderr
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
