@@ -29,10 +29,12 @@ CYCLE_EVALUATIONS = 400
 """Model evaluations one control cycle's fits may spend together.
 
 A count, not a time: a wall-clock deadline made the robot's fits, and so its shots, depend on
-how busy the machine was. Games use up to about 230 in a cycle (the first fits of three
-goalies, or a camera's outliers refitted), so the bound only cuts runaway fits. One evaluation
-of the 500-sample window, with curve_fit's share of the step around it, costs about 20 us
-here, so a cycle that spends all 400 takes about 8 ms, inside the 20 ms control period.
+how busy the machine was. A warm-started refit converges in a few dozen evaluations and the first
+fits of three goalies together in up to about 230; what reaches the bound is a fit that does
+not converge (curve_fit spends its ``maxfev`` of 200 on each start), rare and early in a game
+while the history is short. An evaluation on the 500-sample window costs about 25 us here with
+curve_fit's own work around it, so a cycle that spends all 400 takes about 10 ms, half of the
+20 ms control period.
 """
 
 

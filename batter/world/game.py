@@ -89,7 +89,9 @@ class GameResult:
 
 
 class Game:
-    """A whole game at one level, seeded. The same level, seed and controller replay bit for bit."""
+    """A whole game at one level, seeded. The same level, seed and controller replay bit for bit,
+    on any machine and under any load, as long as the compute rule charges nothing: that rule
+    alone reads the clock (see ``step``)."""
 
     def __init__(
         self,
@@ -195,6 +197,10 @@ class Game:
         """One control step: observe, ask the controller, advance the world 0.02 s."""
         m, d, ref = self.model, self.data, self.referee
         obs = self.observe()
+        # The compute rule is the game's, and it is about real time: a controller that thinks
+        # too long loses points, on whatever machine plays. So it stays on the wall clock, and
+        # is the one thing here that may make a replay differ. Nothing the world or the robot
+        # decides may read a clock (the robot bounds its fits by counted evaluations).
         t0 = time.perf_counter()
         setpoint = self.controller.step(obs)
         spent = time.perf_counter() - t0
