@@ -32,9 +32,9 @@ A count, not a time: a wall-clock deadline made the robot's fits, and so its sho
 how busy the machine was. A warm-started refit converges in a few dozen evaluations and the first
 fits of three goalies together in up to about 230; what reaches the bound is a fit that does
 not converge (curve_fit spends its ``maxfev`` of 200 on each start), rare and early in a game
-while the history is short. An evaluation on the 500-sample window costs about 25 us here with
-curve_fit's own work around it, so a cycle that spends all 400 takes about 10 ms, half of the
-20 ms control period.
+while the history is short. An evaluation on the 500-sample window costs about 20 us here with
+curve_fit's own work around it, so a cycle that spends all 400 takes 7 to 8 ms (the 8 ms wall
+time the bound used to be), well inside the 20 ms control period.
 """
 
 

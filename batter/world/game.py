@@ -170,7 +170,10 @@ class Game:
         return self.data.qvel[self._ball_vadr : self._ball_vadr + 3].copy()
 
     def observe(self) -> Observation:
-        """The controller's view now: joints, blobs (noisy, from the game's generator)."""
+        """The controller's view now: joints, blobs (noisy, from the game's generator).
+
+        Each call draws camera noise, so only ``step`` calls it: an observer that looked
+        through it would change every later frame of the game."""
         d = self.data
         ball = self.ball_pos
         corners = self.goalies.corner_y(self.t)
