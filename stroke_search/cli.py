@@ -14,6 +14,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import optuna
 
@@ -25,6 +26,7 @@ from stroke_search.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.figures import draw_fan, fan_data
 from stroke_search.measure import StrokeSpec
+from stroke_search.pruning import PRUNERS
 from stroke_search.report import build_search_report
 from stroke_search.run_folder import RunFolder, write_json
 from stroke_search.search import SearchResult, run_search, warm_start_params, write_outputs
@@ -33,7 +35,7 @@ from stroke_search.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.verdict import Verdict, judge, standing
 
 PROG = "batter-search"
-DEFAULTS = {
+DEFAULTS: dict[str, Any] = {
     "trials": 500,
     "rollouts": 32,
     "noise": "default",
@@ -41,6 +43,7 @@ DEFAULTS = {
     "seed": 0,
     "batch": 8,
     "rest": "home",
+    "pruner": "none",
 }
 """Defaults of the settings a resume may leave out (they are then the first run's)."""
 
@@ -89,6 +92,11 @@ def parser() -> ArgumentParser:
         metavar="TABLE|DIR",
         help="a stroke table whose parameters a new study tries first, or a stroke directory "
         "whose table for each target is (search_<target>.json); repeatable",
+    )
+    ap.add_argument(
+        "--pruner",
+        help=f"stop hopeless trials on their first rollouts: {', '.join(PRUNERS)} "
+        f"(default {DEFAULTS['pruner']})",
     )
     ap.add_argument("--quiet", action="store_true", help="print only the verdicts")
     return ap
@@ -156,14 +164,17 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         targets = [(first.target, first.target_y)]
     else:
         targets = [parse_target(a.target)]
-    settings = {k: (getattr(a, k) if getattr(a, k) is not None else v) for k, v in DEFAULTS.items()}
+    settings: dict[str, Any] = {
+        k: (getattr(a, k) if getattr(a, k) is not None else v) for k, v in DEFAULTS.items()
+    }
     if out is None:
         out = Path("runs") / (
             f"set-{settings['seed']}" if is_set else f"{targets[0][0]}-{settings['seed']}"
         )
     root = RunFolder(out)
     root.check_usable()
-    jobs, notes = [], []
+    jobs: list[Job] = []
+    notes: list[str] = []
     for name, y in targets:
         folder = root.sub(name) if is_set else root
         asked = SearchConfig(
@@ -179,6 +190,7 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             out=folder.root,
             batch=settings["batch"],
             rest=settings["rest"],
+            pruner=settings["pruner"],
             warm_start=warm_params_for(name, list(a.warm_start or []), notes),
         )
         jobs.append(Job(folder.resolve(asked, given), folder))

@@ -11,6 +11,7 @@ from typing import Any
 from batter.errors import BatterError, choose
 from batter.world import tx90l
 from stroke_search.noise import PRESETS
+from stroke_search.pruning import PRUNERS
 from stroke_search.study import SAMPLERS
 
 RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
@@ -43,6 +44,7 @@ STUDY_FIELDS = (
     "top_k",
     "eval_rollouts",
     "warm_start",
+    "pruner",
 )
 """Fields that define a study: a resumed run must agree with its first run on each of them.
 The trial budget and the batch size may change on resume."""
@@ -59,6 +61,7 @@ FLAGS = {
     "warm_start": "--warm-start",
     "trials": "--trials",
     "batch": "--batch",
+    "pruner": "--pruner",
 }
 
 
@@ -85,6 +88,8 @@ class SearchConfig:
     """Rest pose the search starts strokes from and returns them to: 'home' or 'ready'."""
     warm_start: tuple[dict[str, float], ...] = ()
     """Stroke parameters tried first in a new study (from earlier winners' tables)."""
+    pruner: str = "none"
+    """How trials are stopped early on their first rollouts (stroke_search.pruning)."""
 
     def __post_init__(self) -> None:
         for name, value, hi in (
@@ -105,6 +110,7 @@ class SearchConfig:
         choose("noise preset", self.noise, PRESETS)
         choose("sampler", self.sampler, SAMPLERS)
         choose("rest pose", self.rest, RESTS)
+        choose("pruner", self.pruner, PRUNERS)
 
     @property
     def study_name(self) -> str:
@@ -112,6 +118,7 @@ class SearchConfig:
         return (
             f"{self.target}-{self.sampler}-{self.noise}-r{self.rollouts}-s{self.seed}"
             f"-{self.rest}-y{self.target_y!r}"
+            + ("" if self.pruner == "none" else f"-{self.pruner}")
         )
 
     def to_json(self) -> dict[str, Any]:

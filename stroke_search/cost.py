@@ -100,3 +100,22 @@ def stroke_cost(r: RolloutResult, target_y: float, w: CostWeights | None = None)
         std_y=std_y,
         speed=speed,
     )
+
+
+def rollout_costs(r: RolloutResult, target_y: float, w: CostWeights | None = None) -> np.ndarray:
+    """One cost per rollout, for pruners that compare trials rollout by rollout (the same
+    draw k in every trial): the rollout's own goal-line error and penalties. Their mean
+    weighs the spread less than ``stroke_cost`` does (|y - target| averages to the bias plus
+    about 0.8 spreads), which ranks candidates alike."""
+    w = w or CostWeights()
+    y = r.cross_y[:, GOAL_LINE]
+    speed = np.where(np.isfinite(r.speed), r.speed, 0.0)
+    return (
+        np.where(np.isfinite(y), np.abs(y - target_y), w.unreached)
+        + w.miss_weight * (r.outcome != SCORED)
+        + w.no_contact_weight * (r.outcome == NO_CONTACT)
+        + w.early_weight * r.early_contact
+        + w.floor_weight * (r.floor_contact > 0)
+        + w.limit_weight * ((r.limit_time > 0) | (r.speed_time > 0))
+        + w.slow_weight * np.maximum(0.0, w.fast_speed - speed) / w.fast_speed
+    )

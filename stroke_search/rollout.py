@@ -63,10 +63,12 @@ HORIZON = 4.0
 """Longest rollout from the decision (s): a ball that has not reached the goal line by then is
 too slow to beat chasing goalies, and counts as short."""
 PATH_EVERY = 5
+"""Keep one ball position in this many physics steps for plots."""
+MODEL_CACHE = 2048
+"""Most perturbed model sets an engine keeps (each a few hundred kB)."""
 GROUND_CHUNK = 10
 """Physics steps per chunk of the first phase on uneven ground: the slope then starts at most
 20 ms after the ball leaves its pad (about 1 mm of drift at the goal per degree)."""
-"""Keep one ball position in this many physics steps for plots."""
 
 # Outcome codes of a rollout.
 SCORED, WIDE, POST, SHORT, FELL_OFF, NO_CONTACT, DIVERGED = range(7)
@@ -105,6 +107,26 @@ class RolloutResult:
     @property
     def n(self) -> int:
         return len(self.outcome)
+
+    @classmethod
+    def concat(cls, parts: list[RolloutResult]) -> RolloutResult:
+        """One result of the rollouts of ``parts``, in order (each rollout is independent of
+        the others run beside it, so the halves of a run are the run)."""
+        arrays = {
+            f: np.concatenate([getattr(p, f) for p in parts])
+            for f in (
+                "cross_t",
+                "cross_y",
+                "speed",
+                "contact_t",
+                "early_contact",
+                "outcome",
+                "floor_contact",
+                "limit_time",
+                "speed_time",
+            )
+        }
+        return cls(**arrays, paths=tuple(q for p in parts for q in p.paths))
 
     @property
     def diverged(self) -> np.ndarray:
@@ -195,7 +217,11 @@ class RolloutEngine:
         """Physics steps simulated so far, all phases (for throughput figures)."""
         self.ball_steps = 0
         """Of those, steps of the ball-only model."""
-        self._model_cache: tuple[object, ...] | None = None
+        self._model_cache: dict[
+            int, tuple[Perturbation, tuple[mujoco.MjModel, mujoco.MjModel], mujoco.MjModel]
+        ] = {}
+        """Perturbed models by perturbation (kept with it, so its id stays its own): a search
+        rolls every batch out under the same draws, whole or in stages."""
 
     def _settle(self) -> tuple[np.ndarray, np.ndarray]:
         m, d = self.model, mujoco.MjData(self.model)
@@ -279,11 +305,13 @@ class RolloutEngine:
         """Perturbed copies of both models, cached: a search rolls every batch out under the
         same draws. Per perturbation: (arm model on the pad, arm model off it) and the
         ball-only model; the two arm models are one object unless the ground is tilted."""
-        key = tuple(id(p) for p in perturbations)
-        if self._model_cache is not None and self._model_cache[0] == key:
-            return self._model_cache[1], self._model_cache[2]  # type: ignore[return-value]
         models, ball_models = [], []
         for p in perturbations:
+            hit = self._model_cache.get(id(p))
+            if hit is not None and hit[0] is p:
+                models.append(hit[1])
+                ball_models.append(hit[2])
+                continue
             mm = _copy(self.model)
             apply(mm, p, self.model)
             ground.write(mm, p.terrain)
@@ -297,7 +325,9 @@ class RolloutEngine:
             apply_contacts(bm, p.contacts)
             ground.write(bm, p.terrain)
             ball_models.append(bm)
-        self._model_cache = (key, models, ball_models, list(perturbations))
+            if len(self._model_cache) >= MODEL_CACHE:
+                self._model_cache.clear()
+            self._model_cache[id(p)] = (p, (mm, off), bm)
         return models, ball_models
 
     def _phase_zero(

@@ -18,10 +18,11 @@ from batter.strokes import StrokeTable, save
 from stroke_search import workers
 from stroke_search.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.config import PLAY_REST, RESTS, SearchConfig
-from stroke_search.cost import CostTerms, CostWeights, stroke_cost
+from stroke_search.cost import CostTerms, CostWeights, rollout_costs, stroke_cost
 from stroke_search.interrupt import GentleStop
 from stroke_search.measure import StrokeSpec, measure, programs
-from stroke_search.noise import get_preset
+from stroke_search.noise import Perturbation, get_preset
+from stroke_search.pruning import make_pruner, stages
 from stroke_search.remeasure import moved
 from stroke_search.rollout import RolloutEngine, RolloutResult
 from stroke_search.run_folder import RunFolder, write_json
@@ -78,11 +79,13 @@ def run_search(
     preset = get_preset(cfg.noise)
     storage = open_storage(cfg.storage, cfg.out)
     sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
-    study = open_study(cfg.study_name, storage, sampler, cfg.resume)
+    study = open_study(cfg.study_name, storage, sampler, cfg.resume, make_pruner(cfg.pruner))
     rest = RESTS[cfg.rest]
     engine = engine or RolloutEngine(rest=rest, ground=preset.has_ground)
     builder = CandidateBuilder(rest)
     perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
+    plan = stages(cfg.rollouts, cfg.pruner)
+    rollout_pruned = 0
     dists = distributions()
     if cfg.warm_start and not study.trials:
         for params in cfg.warm_start:
@@ -131,9 +134,9 @@ def run_search(
                 else:
                     batch.append((trial, cand))
             if batch:
-                specs = [c.spec for _, c in batch if c.spec is not None]
-                results = engine.run(programs(specs), perts, [s.swing_start for s in specs])
-                for (trial, _), spec, r in zip(batch, specs, results, strict=True):
+                for trial, spec, r, stopped in _evaluate(
+                    engine, study, batch, perts, plan, cfg.target_y, weights
+                ):
                     pending.remove(trial)
                     if r.diverged.any():
                         # Its figures mean nothing; it fails, and another trial replaces it.
@@ -144,6 +147,13 @@ def run_search(
                         continue
                     terms = stroke_cost(r, cfg.target_y, weights)
                     trial.set_user_attr("terms", _finite(terms.as_dict()))
+                    trial.set_user_attr("rollouts", r.n)
+                    if stopped:
+                        trial.set_user_attr(workers.REASON, f"pruned after {r.n} rollouts")
+                        trial.set_user_attr("partial_cost", terms.total)
+                        budget.check(study.tell(trial, state=TrialState.PRUNED))
+                        rollout_pruned += 1
+                        continue
                     trial.set_user_attr("waypoints", spec.waypoints)
                     trial.set_user_attr("frames", spec.frames)
                     budget.check(study.tell(trial, terms.total))
@@ -168,6 +178,7 @@ def run_search(
         "ik_seconds_per_solve": ik_time / max(ik_solves, 1),
         "ik_solves": float(ik_solves),
         "feasible_trials": float(feasible),
+        "rollout_pruned_trials": float(rollout_pruned),
         "physics_steps": float(engine.steps),
         "ball_only_steps": float(engine.ball_steps),
     }
@@ -197,6 +208,59 @@ def run_search(
         play_engine,
         unplayable,
     )
+
+
+def _evaluate(
+    engine: RolloutEngine,
+    study: optuna.Study,
+    batch: list[tuple[optuna.Trial, Candidate]],
+    perts: list[Perturbation],
+    plan: list[int],
+    target_y: float,
+    weights: CostWeights | None,
+) -> list[tuple[optuna.Trial, StrokeSpec, RolloutResult, bool]]:
+    """Roll a batch out stage by stage (``plan``: cumulative rollout counts); after every stage
+    but the last, report each trial's figures to the study's pruner, which may stop it. Each
+    entry: the trial, its stroke, the rollouts it ran, and whether the pruner stopped it."""
+    live = [(t, c.spec) for t, c in batch if c.spec is not None]
+    parts: dict[int, list[RolloutResult]] = {t.number: [] for t, _ in live}
+    out: list[tuple[optuna.Trial, StrokeSpec, RolloutResult, bool]] = []
+    lo = 0
+    for k, hi in enumerate(plan):
+        specs = [s for _, s in live]
+        results = engine.run(programs(specs), perts[lo:hi], [s.swing_start for s in specs])
+        last = k == len(plan) - 1
+        going = []
+        for (trial, spec), r in zip(live, results, strict=True):
+            parts[trial.number].append(r)
+            whole = RolloutResult.concat(parts[trial.number]) if k else r
+            if whole.diverged.any():
+                out.append((trial, spec, whole, False))
+                continue
+            report(trial, whole, lo, target_y, weights)
+            if last:
+                out.append((trial, spec, whole, False))
+            elif trial.should_prune():
+                out.append((trial, spec, whole, True))
+            else:
+                going.append((trial, spec))
+        live, lo = going, hi
+        if not live:
+            break
+    return out
+
+
+def report(
+    trial: optuna.Trial, r: RolloutResult, done: int, target_y: float, w: CostWeights | None
+) -> None:
+    """Tell the pruner what the rollouts from index ``done`` on add: each rollout's own cost at
+    the step of its index (Wilcoxon), or, for other pruners, the cost so far at the step of the
+    rollouts' count."""
+    if isinstance(trial.study.pruner, optuna.pruners.WilcoxonPruner):
+        for k, c in enumerate(rollout_costs(r, target_y, w)[done:], start=done):
+            trial.report(float(c), k)
+    elif not isinstance(trial.study.pruner, optuna.pruners.NopPruner):
+        trial.report(stroke_cost(r, target_y, w).total, r.n)
 
 
 def _best(study: optuna.Study) -> float:

@@ -90,12 +90,14 @@ def open_study(
     storage: optuna.storages.BaseStorage,
     sampler: optuna.samplers.BaseSampler,
     resume: bool,
+    pruner: optuna.pruners.BasePruner | None = None,
 ) -> optuna.Study:
     try:
         return optuna.create_study(
             study_name=name,
             storage=storage,
             sampler=sampler,
+            pruner=pruner or optuna.pruners.NopPruner(),
             direction="minimize",
             load_if_exists=resume,
         )
