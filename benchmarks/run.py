@@ -21,11 +21,11 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from batter.control import HoldPose
-from batter.fsm import Robot
-from batter.strokes import load_dir
+from batter.robot.fsm import Robot
+from batter.strokes.table import load_dir
 from batter.world import tx90l
 from batter.world.game import Game
+from batter.world.interface import HoldPose
 from batter.world.levels import get_level
 from batter.world.model import BALL_START, SceneIndex, load_model
 
@@ -88,7 +88,7 @@ def _rollout_rate(threads: int, nbatch: int = 64, nstep: int = 500) -> tuple[flo
     """(rollout steps/s, raw mj_step steps/s) of the full scene from the search's snapshot."""
     import mujoco.rollout
 
-    from stroke_search.rollout import RolloutEngine
+    from stroke_search.engine.rollout import RolloutEngine
 
     eng = RolloutEngine(threads=threads)
     m = eng.model
@@ -123,7 +123,7 @@ def bench_rollout() -> None:
 
 
 def bench_ik() -> None:
-    from stroke_search.candidates import FRAMES_RANGE, RANGES, CandidateBuilder, StrokeParams
+    from stroke_search.loop.candidates import FRAMES_RANGE, RANGES, CandidateBuilder, StrokeParams
 
     b = CandidateBuilder()
     rng = np.random.default_rng(0)
@@ -152,7 +152,7 @@ def _search(
 
     import optuna
 
-    from stroke_search.search import SearchConfig, run_search
+    from stroke_search.loop.search import SearchConfig, run_search
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with tempfile.TemporaryDirectory() as tmp:
@@ -178,7 +178,7 @@ def bench_search() -> None:
 
 def bench_challenges() -> None:
     """What each challenge costs in speed, against the plain game in the same run."""
-    from batter.strokes import default_dir
+    from batter.strokes.table import default_dir
     from batter.world.challenges import CHALLENGES
 
     level = get_level("hard")
@@ -208,8 +208,8 @@ def bench_report() -> None:
 
     import optuna
 
-    from stroke_search.cli import main as search_main
-    from stroke_search.report import build_search_report
+    from stroke_search.commands.search import main as search_main
+    from stroke_search.reports.search_report import build_search_report
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with tempfile.TemporaryDirectory() as tmp:

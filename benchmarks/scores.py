@@ -20,8 +20,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import numpy as np
 
-from batter.evaluate import GameSpec, play_many
-from batter.strokes import default_dir
+from batter.play.evaluate import GameSpec, play_many
+from batter.strokes.table import default_dir
 from batter.world.challenges import Challenge, get_challenge
 
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from batter.strokes import LINES_X, Crossing, StrokeTable
+from batter.strokes.table import LINES_X, Crossing, StrokeTable
 from batter.world import tx90l
 
 

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from helpers import flat
 
-from batter import atomic
-from batter.atomic import (
+from batter.base import atomic
+from batter.base.atomic import (
     Replacement,
     check_output,
     clean_litter,
@@ -25,10 +25,10 @@ from batter.atomic import (
     write_json,
     write_text,
 )
-from batter.errors import BatterError
-from batter.htmlpage import write_page
-from batter.strokes import load, save
-from batter.trace import COLUMNS, TraceWriter
+from batter.base.errors import BatterError
+from batter.base.htmlpage import write_page
+from batter.play.trace import COLUMNS, TraceWriter
+from batter.strokes.table import load, save
 from batter.world.game import StepRecord
 
 
@@ -127,7 +127,7 @@ def _figure():
 
 
 def _gif(path: Path) -> None:
-    from batter.render import write_animation
+    from batter.world.render import write_animation
 
     write_animation([np.zeros((4, 4, 3), dtype=np.uint8)] * 2, path, fps=10)
 
@@ -259,7 +259,7 @@ def test_a_writer_removes_the_stale_temporaries_of_its_own_target(tmp_path):
 def test_litter_of_a_killed_writer_is_cleaned_by_the_next_run(tmp_path):
     target = tmp_path / "a.json"
     code = (
-        "import os, sys; from batter.atomic import replacing\n"
+        "import os, sys; from batter.base.atomic import replacing\n"
         f"with replacing({str(target)!r}) as tmp:\n"
         "    tmp.write_text('half')\n"
         "    os._exit(9)\n"
@@ -330,7 +330,7 @@ def test_unmeasured_crossings_are_null_on_disk_and_nan_in_memory(tmp_path):
     import dataclasses
     import math
 
-    from batter.strokes import Crossing
+    from batter.strokes.table import Crossing
 
     t = flat(0.0)
     unreached = Crossing(3.25, math.nan, math.nan, math.nan, math.nan, 0.0)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from batter.estimator import goalie_y
+from batter.robot.estimator import goalie_y
 from batter.world.camera import GOALIE_COLOURS, WIDTH, detect, goalie_y_from_blob
 from batter.world.levels import LEVEL_NAMES, get_level
 from batter.world.model import GOALIE_X, GOALIE_Z

@@ -8,13 +8,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from batter.control import HoldPose
-from batter.estimator import StateEstimator, goalie_y
+from batter.robot.estimator import StateEstimator, goalie_y
 from batter.world import terrain as ground
 from batter.world import tx90l
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, CameraNoise, detect
 from batter.world.challenges import CHALLENGES, Challenge
 from batter.world.game import _EXTENTS, Game
+from batter.world.interface import HoldPose
 from batter.world.levels import get_level
 from batter.world.model import BALL_START, GOALIE_X, SceneIndex, compile_spec, scene_spec
 
@@ -182,8 +182,8 @@ def test_bad_challenge_input_is_one_line(args):
 
 @pytest.mark.slow
 def test_a_game_under_every_challenge_replays_bit_for_bit():
-    from batter.fsm import Robot
-    from batter.strokes import default_dir, load_dir
+    from batter.robot.fsm import Robot
+    from batter.strokes.table import default_dir, load_dir
 
     level = get_level("hard")
     ch = CHALLENGES["all"]
@@ -199,7 +199,7 @@ def test_a_game_under_every_challenge_replays_bit_for_bit():
 
 def test_a_search_on_uneven_ground_replays_with_its_seed(tmp_path):
     """Terrains are drawn from the search's seed: the same seed, the same trials and costs."""
-    from stroke_search.search import SearchConfig, run_search
+    from stroke_search.loop.search import SearchConfig, run_search
 
     runs = []
     for k in range(2):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from helpers import flat, table
 
-from batter.chooser import Chooser
+from batter.robot.chooser import Chooser
 from batter.world.goalies import GoalieMotion
 from batter.world.levels import get_level
 from batter.world.model import CONTROL_DT

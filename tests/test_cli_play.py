@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from batter.play import main
-from batter.trace import COLUMNS
+from batter.play.cli import main
+from batter.play.trace import COLUMNS
 
 
 def run_cli(*args):

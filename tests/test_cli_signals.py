@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pytest
 
-from batter.cli import EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, run
-from batter.errors import BatterError
+from batter.base.cli import EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, run
+from batter.base.errors import BatterError
 
 # What the installed batter-play runs (pyproject's [project.scripts]), without depending on the
 # scripts having been regenerated.
-PLAY = [sys.executable, "-c", "import sys; from batter.commands import play; sys.exit(play())"]
+PLAY = [sys.executable, "-c", "import sys; from batter.play.entry import main; sys.exit(main())"]
 
 
 def one_line(stderr: str) -> str:
@@ -51,7 +51,7 @@ def test_run_treats_sigterm_as_ctrl_c_and_then_restores_it(capsys):
 
 
 def test_sigterm_inside_a_gentle_stop_is_gentle(capsys):
-    from stroke_search.interrupt import GentleStop
+    from stroke_search.loop.interrupt import GentleStop
 
     def body() -> int:
         with GentleStop() as stop:
@@ -63,11 +63,11 @@ def test_sigterm_inside_a_gentle_stop_is_gentle(capsys):
 
 
 def test_ctrl_c_while_the_program_is_imported_is_one_line(tmp_path, monkeypatch, capsys):
-    from batter.commands import _launch
+    from batter.base.cli import launch
 
     (tmp_path / "slow_to_import.py").write_text("raise KeyboardInterrupt\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    assert _launch("batter-x", "slow_to_import") == EXIT_INTERRUPTED
+    assert launch("batter-x", "slow_to_import") == EXIT_INTERRUPTED
     assert capsys.readouterr().err == "batter-x: interrupted\n"
 
 
@@ -75,9 +75,17 @@ def test_the_commands_are_the_thin_entry_points():
     import tomllib
 
     scripts = tomllib.loads(Path("pyproject.toml").read_text())["project"]["scripts"]
-    for name in ("batter-play", "batter-search", "batter-report", "batter-remeasure"):
-        assert scripts[name].partition(":")[0] == "batter.commands", name
-    code = "import sys, batter.commands; print(' '.join(sorted(sys.modules)))"
+    entry = {
+        "batter-play": "batter.play.entry",
+        "batter-search": "stroke_search.entry",
+        "batter-report": "stroke_search.entry",
+        "batter-remeasure": "stroke_search.entry",
+    }
+    for name, module in entry.items():
+        assert scripts[name].partition(":")[0] == module, name
+    code = (
+        "import sys, batter.play.entry, stroke_search.entry; print(' '.join(sorted(sys.modules)))"
+    )
     loaded = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.split()
@@ -86,8 +94,8 @@ def test_the_commands_are_the_thin_entry_points():
 
 def test_sigint_during_start_up_is_one_line():
     code = (
-        "import sys; from batter.commands import play; "
-        "print('ready', file=sys.stderr, flush=True); sys.exit(play())"
+        "import sys; from batter.play.entry import main; "
+        "print('ready', file=sys.stderr, flush=True); sys.exit(main())"
     )
     p = subprocess.Popen(
         [sys.executable, "-c", code, "--level", "hard"],

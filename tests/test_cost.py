@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from stroke_search.cost import TERMS, CostWeights, stroke_cost
-from stroke_search.rollout import NO_CONTACT, SCORED, WIDE, RolloutResult
+from stroke_search.engine.rollout import NO_CONTACT, SCORED, WIDE, RolloutResult
+from stroke_search.loop.cost import TERMS, CostWeights, stroke_cost
 
 
 def result(ys, outcomes=None, speed=4.0, early=None, floor=None):

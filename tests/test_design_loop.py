@@ -9,15 +9,15 @@ import sys
 import numpy as np
 import pytest
 
-from batter.strokes import DEFAULT_DIR, load
+from batter.strokes.table import DEFAULT_DIR, load
 from batter.world import tx90l
-from stroke_search.cli import main
+from stroke_search.commands.search import main
 
 TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet"]
 
 
 def search_cmd(*args):
-    return [sys.executable, "-m", "stroke_search.cli", *args]
+    return [sys.executable, "-m", "stroke_search", *args]
 
 
 def play_cmd(*args):
@@ -122,7 +122,7 @@ def test_a_set_in_one_command(tmp_path):
 
 
 def test_a_search_with_nothing_playable_writes_no_table(tmp_path, monkeypatch, capsys):
-    from stroke_search import search
+    from stroke_search.loop import search
 
     monkeypatch.setattr(search, "_playable", lambda t: False)
     out = tmp_path / "o"

@@ -11,12 +11,12 @@ import mujoco
 import numpy as np
 import pytest
 
-import batter.predictor as pred
-from batter.fsm import Robot
-from batter.play import main as play_main
-from batter.play_report import PlayRecorder
-from batter.strokes import default_dir, load_dir
-from batter.trace import TraceWriter
+import batter.robot.predictor as pred
+from batter.play.cli import main as play_main
+from batter.play.play_report import PlayRecorder
+from batter.play.trace import TraceWriter
+from batter.robot.fsm import Robot
+from batter.strokes.table import default_dir, load_dir
 from batter.world.challenges import CHALLENGES
 from batter.world.game import Game
 from batter.world.levels import get_level
@@ -87,7 +87,7 @@ def test_the_recorder_reads_the_robots_last_fits():
 
 
 def film(g, robot):
-    from batter.render import FrameRenderer
+    from batter.world.render import FrameRenderer
 
     renderer = FrameRenderer(g.model, "overview")
     frames = []
@@ -146,7 +146,7 @@ def _fields(d):
 
 
 def test_rendering_a_frame_reads_the_game_only():
-    from batter.render import FrameRenderer
+    from batter.world.render import FrameRenderer
 
     g, _ = game(3)
     r = FrameRenderer(g.model, "overview")
@@ -197,7 +197,7 @@ class _MeddlingViewer:
 def test_the_viewer_shows_a_mirror_it_cannot_change(tmp_path, monkeypatch):
     import mujoco.viewer
 
-    from batter.viewer import watch
+    from batter.play.viewer import watch
 
     viewers = []
 
@@ -220,7 +220,7 @@ def test_the_viewer_shows_a_mirror_it_cannot_change(tmp_path, monkeypatch):
 def test_the_viewers_key_acts_between_control_steps(monkeypatch):
     import mujoco.viewer
 
-    from batter.viewer import KEY_U, watch
+    from batter.play.viewer import KEY_U, watch
 
     states = []
 

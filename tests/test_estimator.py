@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from batter.estimator import StateEstimator, ball_position
+from batter.robot.estimator import StateEstimator, ball_position
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, detect
 from batter.world.model import BALL_START, GOALIE_X, GOALIE_Z
 

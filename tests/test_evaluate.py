@@ -5,9 +5,9 @@ import sys
 
 import pytest
 
-from batter.errors import BatterError
-from batter.evaluate import GameSpec, parse_seeds, play_many, play_one, table_lines
-from batter.strokes import DEFAULT_DIR
+from batter.base.errors import BatterError
+from batter.play.evaluate import GameSpec, parse_seeds, play_many, play_one, table_lines
+from batter.strokes.table import DEFAULT_DIR
 from batter.world.challenges import get_challenge
 
 

@@ -13,18 +13,18 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from batter.fsm import Robot
-from batter.predictor import SinePredictor
-from batter.strokes import load_dir
+from batter.robot.fsm import Robot
+from batter.robot.predictor import SinePredictor
+from batter.strokes.table import load_dir
 from batter.world.game import Game
 from batter.world.levels import get_level
-from stroke_search import workers
-from stroke_search.measure import programs
-from stroke_search.noise import get_preset
-from stroke_search.remeasure_hand import hand_engine, hand_specs
-from stroke_search.rollout import RolloutEngine
-from stroke_search.search import SearchConfig, run_search
-from stroke_search.study import JOURNAL_NAME, open_storage
+from stroke_search.engine.measure import programs
+from stroke_search.engine.noise import get_preset
+from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.loop import workers
+from stroke_search.loop.hand import hand_engine, hand_specs
+from stroke_search.loop.search import SearchConfig, run_search
+from stroke_search.loop.study import JOURNAL_NAME, open_storage
 
 
 def unstable(p):
@@ -79,7 +79,7 @@ def _study(out, name):
 def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     out = tmp_path / "run"
     name = SearchConfig("center", 0.0, 1, rollouts=4).study_name
-    cmd = [sys.executable, "-m", "stroke_search.cli", "--target", "center", "--trials", "60"]
+    cmd = [sys.executable, "-m", "stroke_search", "--target", "center", "--trials", "60"]
     cmd += ["--rollouts", "4", "--batch", "2", "--out", str(out), "--quiet"]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 240
@@ -154,7 +154,7 @@ def test_a_fit_that_fails_keeps_the_cached_one(monkeypatch):
     def broken(*a, **k):
         raise RuntimeError("Optimal parameters not found")
 
-    monkeypatch.setattr("batter.predictor.curve_fit", broken)
+    monkeypatch.setattr("batter.robot.predictor.curve_fit", broken)
     p.add_point(float(t[-1] + 0.3), {"g": 0.0})
     assert p.fit("g") is first and p.failures == 1
     assert p.predict(7.0, "g") == pytest.approx(float(first(7.0)))
@@ -167,7 +167,7 @@ def _runaway(f, xdata, ydata, p0, **kwargs):
 
 
 def test_a_fit_that_runs_long_is_abandoned_when_its_cycle_is_spent(monkeypatch):
-    import batter.predictor as pred
+    import batter.robot.predictor as pred
 
     p = SinePredictor(cycle_evaluations=50)
     t, y = _clean_sine()
@@ -197,7 +197,7 @@ def test_a_fit_that_runs_long_is_abandoned_when_its_cycle_is_spent(monkeypatch):
 
 def test_a_slow_fit_finds_what_a_fast_one_does(monkeypatch):
     """The bound is a count: a fit that takes 100 times longer is the same fit."""
-    import batter.predictor as pred
+    import batter.robot.predictor as pred
 
     t, y = _clean_sine()
     fits = []
@@ -222,7 +222,7 @@ def test_a_slow_fit_finds_what_a_fast_one_does(monkeypatch):
 def test_runaway_fits_never_stall_the_control_loop(monkeypatch):
     """Every third fit never converges: each is cut at the cycle's evaluations, the 20 ms step
     never overruns, and the robot goes on predicting from the fits that did finish."""
-    import batter.predictor as pred
+    import batter.robot.predictor as pred
 
     fit = pred.curve_fit
     calls = [0]
@@ -265,7 +265,7 @@ def test_runaway_fits_never_stall_the_control_loop(monkeypatch):
 def test_first_ctrl_c_asks_the_second_insists():
     import signal as sig
 
-    from stroke_search.interrupt import GentleStop
+    from stroke_search.loop.interrupt import GentleStop
 
     before = sig.getsignal(sig.SIGINT)
     with GentleStop() as stop:

@@ -5,9 +5,9 @@ import math
 import numpy as np
 from helpers import flat
 
-from batter.control import Observation
-from batter.fsm import Robot, RobotConfig
+from batter.robot.fsm import Robot, RobotConfig
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, detect
+from batter.world.interface import Observation
 from batter.world.levels import get_level
 from batter.world.model import CONTROL_DT, GOALIE_X, GOALIE_Z
 
@@ -118,7 +118,7 @@ def test_transitions_are_recorded_in_time_order():
 
 def test_a_short_game_end_to_end_scores():
     """The robot with the shipped strokes, in the real world, for the first 15 s of a hard game."""
-    from batter.strokes import load_dir
+    from batter.strokes.table import load_dir
     from batter.world.game import Game
 
     level = get_level("hard")

@@ -2,13 +2,13 @@
 
 import numpy as np
 
-from batter.control import HoldPose
-from batter.motion import program_setpoints
-from batter.strokes import load
+from batter.strokes.motion import program_setpoints
+from batter.strokes.table import load
 from batter.world import tx90l
 from batter.world.game import Game
+from batter.world.interface import HoldPose
 from batter.world.levels import get_level
-from stroke_search.remeasure_hand import HAND_DIR
+from stroke_search.loop.hand import HAND_DIR
 
 
 class Replay:

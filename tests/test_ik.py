@@ -7,9 +7,9 @@ import pinocchio as pin
 import pytest
 
 from batter.world import tx90l
-from stroke_search.candidates import RANGES, CandidateBuilder, StrokeParams
-from stroke_search.ik import BAT_HALF, PaddleIK, paddle_frame
-from stroke_search.rollout import REACH, SHOULDER
+from stroke_search.engine.rollout import REACH, SHOULDER
+from stroke_search.loop.candidates import RANGES, CandidateBuilder, StrokeParams
+from stroke_search.loop.ik import BAT_HALF, PaddleIK, paddle_frame
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +92,7 @@ def test_feasible_candidate_meets_the_ball(ik):
     # The contact pose's face point touches the resting ball's surface.
     target = b.contact_target(p)
     face = target.rotation @ np.array([-BAT_HALF[0], p.across, p.along]) + target.translation
-    from stroke_search.candidates import BALL_REST, CONTACT_GAP
+    from stroke_search.loop.candidates import BALL_REST, CONTACT_GAP
 
     assert np.linalg.norm(face - BALL_REST) == pytest.approx(0.075 + CONTACT_GAP)
     assert c.spec.waypoints["postrecovery"] == pytest.approx(list(tx90l.READY))

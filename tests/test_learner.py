@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from helpers import table
 
-from batter.fsm import Robot, shot_cycle
-from batter.learner import SHOT_SCATTER, Observation, StrokeLearner
-from batter.strokes import load_dir
+from batter.robot.fsm import Robot, shot_cycle
+from batter.robot.learner import SHOT_SCATTER, Observation, StrokeLearner
+from batter.strokes.table import load_dir
 from batter.world.challenges import Challenge
 from batter.world.game import Game
 from batter.world.levels import get_level

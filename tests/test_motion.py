@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from batter.motion import MotionQueue, Segment, frames_for_move, program_setpoints
+from batter.strokes.motion import MotionQueue, Segment, frames_for_move, program_setpoints
 from batter.world import tx90l
 from batter.world.model import CONTROL_DT
 

@@ -8,8 +8,8 @@ from helpers import run_workers
 from optuna.trial import TrialState
 from postgres import binaries, server
 
-from stroke_search import workers
-from stroke_search.config import SearchConfig
+from stroke_search.loop import workers
+from stroke_search.loop.config import SearchConfig
 
 pytestmark = pytest.mark.skipif(
     binaries() is None, reason="needs Debian's postgresql (the README's test command installs it)"
@@ -19,10 +19,12 @@ pytestmark = pytest.mark.skipif(
 @pytest.mark.slow
 def test_three_workers_share_one_study_and_its_budget(tmp_path):
     with server() as url:
-        args = [sys.executable, "-m", "stroke_search.cli", "--target", "left", "--trials", "30"]
+        args = [sys.executable, "-m", "stroke_search", "--target", "left", "--trials", "30"]
         args += ["--rollouts", "2", "--batch", "3", "--storage", url, "--resume", "--quiet"]
         procs = run_workers(args, 3, tmp_path)
-        study = optuna.load_study(study_name=SearchConfig("left", 0.6, 1, rollouts=2).study_name, storage=url)
+        study = optuna.load_study(
+            study_name=SearchConfig("left", 0.6, 1, rollouts=2).study_name, storage=url
+        )
         trials = study.trials
         # Exactly the budget, however the workers interleaved; nothing left running.
         assert workers.counted(study) == 30

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from batter.estimator import StateEstimator
-from batter.predictor import LinearPredictor, SinePredictor
+from batter.robot.estimator import StateEstimator
+from batter.robot.predictor import LinearPredictor, SinePredictor
 from batter.world.camera import GOALIE_COLOURS, detect
 from batter.world.goalies import GoalieMotion
 from batter.world.levels import LEVEL_NAMES, get_level

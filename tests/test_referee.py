@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from batter.control import HoldPose
 from batter.world import tx90l
 from batter.world.game import Game
+from batter.world.interface import HoldPose
 from batter.world.levels import get_level
 from batter.world.model import BALL_START, CONTROL_DT
 from batter.world.referee import MAX_BALLS, TOUCH_TIMEOUT, Outcome, Referee

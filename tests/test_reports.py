@@ -11,12 +11,17 @@ import numpy as np
 import pytest
 from test_cost import result
 
-from batter.play import main as play_main
-from batter.play_report import prediction_data, timeline_data
-from stroke_search.cli import main as search_main
-from stroke_search.report import crossing_data, film_indices, outcome_counts, table_rows
-from stroke_search.report_cli import main as report_main
-from stroke_search.rollout import SCORED, WIDE
+from batter.play.cli import main as play_main
+from batter.play.play_report import prediction_data, timeline_data
+from stroke_search.commands.report import main as report_main
+from stroke_search.commands.search import main as search_main
+from stroke_search.engine.rollout import SCORED, WIDE
+from stroke_search.reports.search_report import (
+    crossing_data,
+    film_indices,
+    outcome_counts,
+    table_rows,
+)
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

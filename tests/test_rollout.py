@@ -6,10 +6,10 @@ import pytest
 from batter.world import tx90l
 from batter.world.game import Game
 from batter.world.levels import get_level
-from stroke_search.measure import programs
-from stroke_search.noise import get_preset
-from stroke_search.remeasure_hand import hand_engine, hand_specs
-from stroke_search.rollout import SCORED, RolloutEngine, setpoints_to_ctrl
+from stroke_search.engine.measure import programs
+from stroke_search.engine.noise import get_preset
+from stroke_search.engine.rollout import SCORED, RolloutEngine, setpoints_to_ctrl
+from stroke_search.loop.hand import hand_engine, hand_specs
 
 
 @pytest.fixture(scope="module")
@@ -83,8 +83,8 @@ def test_rollout_matches_play(engine):
 
 def test_every_shipped_stroke_hits_and_scores_in_the_nominal_world():
     """Contact holds at stroke speeds (up to 4 m/s, 8 mm a step): no stroke passes through."""
-    from batter.strokes import load_dir
-    from stroke_search.measure import StrokeSpec
+    from batter.strokes.table import load_dir
+    from stroke_search.engine.measure import StrokeSpec
 
     tables = load_dir()
     eng = RolloutEngine(rest=tables[0].pose("postrecovery"))

@@ -8,16 +8,16 @@ import optuna
 import pytest
 from helpers import run_workers
 
-from batter.strokes import load, load_dir
-from stroke_search.cli import main
-from stroke_search.search import SearchConfig, parse_target, run_search
+from batter.strokes.table import load, load_dir
+from stroke_search.commands.search import main
+from stroke_search.loop.search import SearchConfig, parse_target, run_search
 
 TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4"]
 
 
 def search_cmd(*args):
     """The batter-search command line, run as a module of this interpreter."""
-    return [sys.executable, "-m", "stroke_search.cli", *args]
+    return [sys.executable, "-m", "stroke_search", *args]
 
 
 def trial_params(out, name):
@@ -106,7 +106,8 @@ def test_sqlite_storage_and_other_samplers(tmp_path):
         assert len(r.study.trials) == 6
     names = optuna.get_all_study_names(url)
     assert sorted(names) == sorted(
-        SearchConfig("center", 0.0, 6, rollouts=2, sampler=s).study_name for s in ("cmaes", "random")
+        SearchConfig("center", 0.0, 6, rollouts=2, sampler=s).study_name
+        for s in ("cmaes", "random")
     )
 
 
@@ -144,7 +145,7 @@ def test_bad_input(tmp_path, args, message):
 
 def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, capsys):
     """Swings that start 3 m from the ball: IK fails for every trial."""
-    from stroke_search.candidates import RANGES
+    from stroke_search.loop.candidates import RANGES
 
     monkeypatch.setitem(RANGES, "before", (3.0, 3.5))
     code = main(["--target", "left", *TINY, "--out", str(tmp_path / "o"), "--quiet"])
@@ -155,8 +156,8 @@ def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, ca
 
 
 def test_warm_start_tries_the_given_stroke_first(tmp_path):
-    from batter.strokes import DEFAULT_DIR
-    from stroke_search.search import warm_start_params
+    from batter.strokes.table import DEFAULT_DIR
+    from stroke_search.loop.search import warm_start_params
 
     params = warm_start_params(load(DEFAULT_DIR / "search_center.json"))
     out = tmp_path / "w"
@@ -166,7 +167,7 @@ def test_warm_start_tries_the_given_stroke_first(tmp_path):
     first = trial_params(out, json.loads((out / "summary.json").read_text())["study"])[0]
     assert first[0] == 0 and first[2] == pytest.approx(params)
     with pytest.raises(Exception, match="records no search parameters"):
-        from stroke_search.remeasure_hand import HAND_DIR
+        from stroke_search.loop.hand import HAND_DIR
 
         warm_start_params(load(HAND_DIR / "hand_center.json"))
 
@@ -176,7 +177,9 @@ def test_targets():
     assert parse_target("-0.35") == ("y-0.35", -0.35)
     # Targets that round to the same two decimals keep names (and studies) of their own.
     assert parse_target("0.351")[0] == "y+0.351" != parse_target("0.35")[0]
-    assert SearchConfig("y+0.351", 0.351, 1).study_name != SearchConfig("y+0.35", 0.35, 1).study_name
+    assert (
+        SearchConfig("y+0.351", 0.351, 1).study_name != SearchConfig("y+0.35", 0.35, 1).study_name
+    )
 
 
 @pytest.mark.slow
@@ -210,7 +213,9 @@ def test_ctrl_c_keeps_what_is_done(tmp_path):
             try:
                 done = [
                     t
-                    for _, t, _ in trial_params(out, SearchConfig("center", 0.0, 1, rollouts=4).study_name)
+                    for _, t, _ in trial_params(
+                        out, SearchConfig("center", 0.0, 1, rollouts=4).study_name
+                    )
                     if t == "COMPLETE"
                 ]
             except KeyError:  # the study is not created yet
@@ -246,9 +251,11 @@ def test_two_workers_share_one_study(tmp_path):
         "--quiet",
     )
     run_workers(args, 2, tmp_path, timeout=300)
-    study = optuna.load_study(study_name=SearchConfig("center", 0.0, 1, rollouts=2).study_name, storage=url)
+    study = optuna.load_study(
+        study_name=SearchConfig("center", 0.0, 1, rollouts=2).study_name, storage=url
+    )
     # Exactly the budget finished; a trial asked past it is failed as over budget at once.
-    from stroke_search import workers
+    from stroke_search.loop import workers
 
     assert workers.counted(study) == 16
     extra = [t for t in study.trials if t.state == optuna.trial.TrialState.FAIL]

@@ -11,8 +11,8 @@ from helpers import flat
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from batter.errors import BatterError
-from batter.strokes import SCHEMA_VERSION, WAYPOINTS, StrokeTable, load, save, validate
+from batter.base.errors import BatterError
+from batter.strokes.table import SCHEMA_VERSION, WAYPOINTS, StrokeTable, load, save, validate
 from batter.world import tx90l
 
 json_values = st.recursive(

@@ -8,10 +8,10 @@ import sys
 
 import pytest
 
-from batter.errors import BatterError
-from batter.stroke_set import load_set
-from batter.strokes import DEFAULT_DIR, load
-from stroke_search.remeasure_hand import HAND_DIR
+from batter.base.errors import BatterError
+from batter.strokes.mix import load_set
+from batter.strokes.table import DEFAULT_DIR, load
+from stroke_search.loop.hand import HAND_DIR
 
 
 def copy_table(src, dst, **changes):
@@ -61,7 +61,14 @@ def test_another_rest_pose_is_refused_with_a_command_that_fixes_it(tmp_path):
     out = tmp_path / "fixed"
     args[args.index("--out") + 1] = str(out)
     r = subprocess.run(
-        [sys.executable, "-m", "stroke_search.remeasure", *args[1:], "--rollouts", "4"],
+        [
+            sys.executable,
+            "-c",
+            "import sys; from stroke_search.entry import remeasure; sys.exit(remeasure())",
+            *args[1:],
+            "--rollouts",
+            "4",
+        ],
         capture_output=True,
         text=True,
         timeout=300,

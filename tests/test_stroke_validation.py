@@ -16,10 +16,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from batter import strokes
-from batter.errors import BatterError
-from batter.motion import program_setpoints
-from batter.strokes import (
+from batter.strokes import table as strokes
+from batter.base.errors import BatterError
+from batter.strokes.motion import program_setpoints
+from batter.strokes.table import (
     DEFAULT_DIR,
     FRAME_KEYS,
     KINDS,
@@ -187,7 +187,7 @@ def test_a_mutated_file_loads_in_range_or_is_one_batter_error(tmp_path, data):
 )
 def test_a_table_at_its_bounds_plays(base, frames, hold, ts, ys, std):
     """Extreme but valid tables: the robot builds its chooser and plays a stretch of a game."""
-    from batter.fsm import Robot
+    from batter.robot.fsm import Robot
     from batter.world.game import Game
     from batter.world.levels import get_level
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from helpers import flat
 
-from batter.errors import BatterError
-from batter.strokes import DEFAULT_DIR, load, load_dir, save
+from batter.base.errors import BatterError
+from batter.strokes.table import DEFAULT_DIR, load, load_dir, save
 from batter.world import tx90l
-from stroke_search.remeasure_hand import HAND_DIR
+from stroke_search.loop.hand import HAND_DIR
 
 
 @pytest.mark.parametrize("directory", [DEFAULT_DIR, HAND_DIR])
@@ -68,7 +68,7 @@ def test_not_json(tmp_path):
 
 
 def test_remeasure_moves_a_table_to_another_rest(tmp_path):
-    from stroke_search.remeasure import remeasure
+    from stroke_search.loop.remeasure import remeasure
 
     hand = load(HAND_DIR / "hand_center.json")
     (moved,) = remeasure([hand], tx90l.READY, "low", 4, 0)

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from batter.world import tx90l
-from stroke_search.measure import programs
-from stroke_search.noise import get_preset
-from stroke_search.remeasure_hand import hand_specs
-from stroke_search.rollout import RolloutEngine
+from stroke_search.engine.measure import programs
+from stroke_search.engine.noise import get_preset
+from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.loop.hand import hand_specs
 
 
 def goal_line(dt):

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from stroke_search.remeasure_hand import HAND_DIR
+from stroke_search.loop.hand import HAND_DIR
 
 GOLDEN = {
     ("hard", 3, "none"): ("84332e8a4b4b145e7e7443bb8200e5903ded190acd477b2f29bc14933e28967a", "60"),

@@ -2,7 +2,7 @@
 
 import math
 
-from stroke_search.verdict import ON_TARGET, Standing, judge
+from stroke_search.loop.verdict import ON_TARGET, Standing, judge
 
 HAND = Standing("hand_left", 0.87, 0.54, 0.11, 1.0)
 SHIPPED = Standing("search_left", 0.75, 0.53, 0.025, 1.0)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from batter.errors import BatterError, choose
+from batter.base.errors import BatterError, choose
 from batter.world import tx90l
 from batter.world.camera import CameraNoise
 from batter.world.terrain import MAX_BUMP_HEIGHT, MAX_TILT_DEG, Terrain

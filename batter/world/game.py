@@ -15,13 +15,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from batter.control import Controller, Observation
 from batter.world import terrain as ground
 from batter.world import tx90l
 from batter.world.camera import BALL_COLOUR, GOALIE_COLOURS, Omniscient, detect
 from batter.world.challenges import Challenge
 from batter.world.contacts import ContactParams
 from batter.world.goalies import GoalieMotion
+from batter.world.interface import Controller, Observation
 from batter.world.levels import Level
 from batter.world.model import (
     BALL_RADIUS,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from batter.errors import BatterError, choose
+from batter.base.errors import BatterError, choose
 
 
 @dataclass(frozen=True)

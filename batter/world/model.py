@@ -9,7 +9,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from batter.errors import BatterError
+from batter.base.errors import BatterError
 from batter.world import tx90l
 from batter.world.contacts import ContactParams, apply_contacts
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from batter.errors import BatterError
+from batter.base.errors import BatterError
 from batter.world.model import BALL_RADIUS, BALL_START
 
 PAD_RADIUS = 0.3

@@ -1,0 +1,170 @@
+"""What every command line tool here shares: one-line errors with exit code 2, and an end
+without a traceback on Ctrl-C, SIGTERM or a closed pipe."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable
+from types import FrameType
+from typing import Any, NoReturn
+
+from batter.base.errors import BatterError
+
+EXIT_USAGE = 2
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, but a bad argument is one line on stderr (no usage block) and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def non_negative_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{v} is negative")
+    return v
+
+
+MAX_ROLLOUTS = 1024
+"""Most noisy rollouts per stroke any command runs: each holds a ball path in memory."""
+MAX_SEED = 2**32 - 1
+"""Largest seed any command takes: NumPy's and Optuna's generators take 32-bit seeds."""
+
+
+def seed_int(text: str) -> int:
+    v = non_negative_int(text)
+    if v > MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{v} is above the largest seed, {MAX_SEED}")
+    return v
+
+
+def positive_int(text: str) -> int:
+    v = non_negative_int(text)
+    if v == 0:
+        raise argparse.ArgumentTypeError("must be at least 1")
+    return v
+
+
+def finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+    return v
+
+
+def pixel_pair(text: str) -> tuple[float, float]:
+    """``PX`` or ``PX,PY``: one value applies to x only."""
+    parts = text.split(",")
+    if len(parts) > 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not PX or PX,PY")
+    vals = [finite_float(p) for p in parts]
+    return (vals[0], vals[1] if len(vals) == 2 else 0.0)
+
+
+EXIT_INTERRUPTED = 130
+"""Exit code after Ctrl-C or SIGTERM (128 + SIGINT)."""
+EXIT_BROKEN_PIPE = 141
+"""Exit code when the reader of stdout went away (128 + SIGPIPE), as a shell reports a program
+that the pipe killed: ``set -o pipefail`` still sees that the output was cut short."""
+
+
+def run(prog: str, body: Callable[[], int]) -> int:
+    """Run ``body`` as a whole command, and return its exit code:
+
+    - a BatterError is one line on stderr, exit code 2;
+    - Ctrl-C, or SIGTERM (treated as Ctrl-C, so cleanup runs), is one line, exit code 130;
+    - stdout closed by its reader (``batter-play | head -1``) ends the command quietly, exit
+      code 141; its outputs are not written, as for any interrupted run.
+    """
+    previous = _terminate_as_interrupt()
+    try:
+        code = body()
+        sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
+        return code
+    except BatterError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # As Python's documentation advises: what is still buffered goes nowhere, instead of
+        # failing again when the interpreter flushes stdout on exit.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):  # stdout is no file descriptor (captured, replaced)
+            pass
+        return EXIT_BROKEN_PIPE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _on_terminate(signum: int, frame: FrameType | None) -> None:
+    # Whatever Ctrl-C does now, SIGTERM does: a search's gentle stop, or KeyboardInterrupt.
+    handler = signal.getsignal(signal.SIGINT)
+    if callable(handler):
+        handler(signal.SIGINT, frame)
+    else:
+        raise KeyboardInterrupt
+
+
+def _terminate_as_interrupt() -> Any:
+    """Route SIGTERM to the SIGINT handler; return the handler to restore, if one was replaced.
+    A SIGTERM that the parent ignores stays ignored; outside the main thread nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        return None
+    return signal.signal(signal.SIGTERM, _on_terminate)
+
+
+def launch(prog: str, module: str) -> int:
+    """An installed command: import ``module`` and run its ``main`` inside ``run``, so that an
+    interrupt while the heavy modules load is handled like one later."""
+    from importlib import import_module
+
+    return run(prog, lambda: int(import_module(module).main()))
+
+
+def add_seed(ap: argparse.ArgumentParser, default: int | None, what: str = "seed") -> None:
+    """``--seed``: the same range and the same check in every command."""
+    shown = "" if default is None else f" (default {default})"
+    ap.add_argument("--seed", type=seed_int, default=default, help=f"{what}, 0..{MAX_SEED}{shown}")
+
+
+def add_rollouts(ap: argparse.ArgumentParser, default: int | None) -> None:
+    """``--rollouts``: noisy rollouts per stroke, bounded so that memory stays bounded."""
+    shown = "" if default is None else f" (default {default})"
+    ap.add_argument(
+        "--rollouts",
+        type=bounded_int(1, MAX_ROLLOUTS),
+        default=default,
+        help=f"noisy rollouts per stroke, 1..{MAX_ROLLOUTS}{shown}",
+    )
+
+
+def bounded_int(lo: int, hi: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        v = non_negative_int(text)
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{v} is outside {lo}..{hi}")
+        return v
+
+    return parse

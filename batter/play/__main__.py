@@ -1,0 +1,5 @@
+"""``python -m batter.play``: the same as ``batter-play``."""
+
+from batter.play.entry import main
+
+raise SystemExit(main())

@@ -1,0 +1,171 @@
+"""The chooser: which stroke, if any, has the most open path right now.
+
+For every loaded stroke and every goalie it predicts where the goalie's box will be when the
+ball reaches that goalie's line (decision time + the table's crossing time, which already
+includes the stroke's setup), and how far the ball's path clears it.
+
+Under the final rules goalies chase: while a goalie is 0 to 1.5 m ahead of the ball in x it
+moves toward the ball's line at up to the level's chase speed, and otherwise its offset decays
+to zero at the same rate. The chooser steps that rate-limited offset through the stroke's
+timeline (when the ball enters each goalie's zone, from its table), starting from the offset
+observed now.
+
+Clearance = distance from the path to the box's y-interval, minus the ball's radius, minus
+``sigma_k`` times the stroke's measured spread at that line, taken as the worst over the time
+the ball needs to pass the box and the crossing time's spread.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from batter.base.errors import BatterError
+from batter.strokes.table import StrokeTable
+from batter.world.goalies import CHASE_RANGE, HALF_WIDTH
+from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_SIZE, GOALIE_X
+
+SineModel = Callable[[int, np.ndarray], np.ndarray]
+"""(goalie index 0..2, times (s)) -> predicted corner y without chase (m)."""
+
+
+@dataclass(frozen=True)
+class Shot:
+    """The chooser's view of one stroke at one decision time."""
+
+    stroke: str
+    clearance: float
+    """Smallest clearance over the goalies (m); negative means a predicted block."""
+    per_goalie: tuple[float, float, float]
+    """Clearance to each goalie (m)."""
+    predicted_y: tuple[float, float, float]
+    """Predicted corner y of each goalie when the ball crosses its line (m), chase included."""
+    t: float
+    """Decision time (s)."""
+
+
+def playable(table: StrokeTable) -> bool:
+    """Whether a table says where and when its ball crosses every goalie line; a stroke whose
+    balls mostly stop short has NaN there and is of no use to the chooser."""
+    figures = [
+        getattr(table.crossing(x), k) for x in GOALIE_X for k in ("t", "y", "t_std", "y_std")
+    ]
+    return all(math.isfinite(v) for v in figures)
+
+
+class Chooser:
+    """Ranks the strokes; ``choose`` returns the best one above ``threshold``, or None."""
+
+    def __init__(
+        self,
+        strokes: Sequence[StrokeTable],
+        chase_speed: float,
+        chase_anchor: str = "corner",
+        threshold: float = 0.05,
+        sigma_k: float = 2.0,
+    ) -> None:
+        usable = [t for t in strokes if playable(t)]
+        if not usable:
+            names = ", ".join(t.name for t in strokes) or "none"
+            raise BatterError(
+                f"no stroke reaches all three goalie lines in its measurement ({names})"
+            )
+        self.strokes = usable
+        self.chase_speed = chase_speed
+        self.anchor = HALF_WIDTH if chase_anchor == "centre" else 0.0
+        self.threshold = threshold
+        """Least clearance (m) worth a shot."""
+        self.sigma_k = sigma_k
+        s = self.strokes
+        self.line_y = np.array([[t.crossing(x).y for x in GOALIE_X] for t in s])
+        self.t_cross = np.array([[t.crossing(x).t for x in GOALIE_X] for t in s])
+        self.t_std = np.array([[t.crossing(x).t_std for x in GOALIE_X] for t in s])
+        self.y_std = np.array([[t.crossing(x).y_std for x in GOALIE_X] for t in s])
+        self.table_y, self.table_y_std = self.line_y.copy(), self.y_std.copy()
+        # Ball speed along x between the first and last goalie line; constant enough to time
+        # the chase zone and the passage through each box.
+        span = GOALIE_X[-1] - GOALIE_X[0]
+        self.vx = span / np.maximum(self.t_cross[:, -1] - self.t_cross[:, 0], 1e-3)
+        self.zone_start = self.t_cross - CHASE_RANGE / self.vx[:, None]
+        passage = (GOALIE_SIZE[0] + 2 * BALL_RADIUS) / self.vx[:, None]
+        self.passage = passage
+        """Half-width of the time a ball takes to pass a box (s)."""
+
+    def learned(self, bias: np.ndarray, spread: np.ndarray) -> None:
+        """Use what the robot learned of its strokes in this game: each stroke's crossing y
+        becomes the table's plus ``bias``, its spread ``spread`` (both (strokes, 3), m)."""
+        self.line_y = self.table_y + bias
+        self.y_std = spread
+
+    def evaluate(
+        self, t: float, sine: SineModel, offset_now: np.ndarray, caution: float = 1.0
+    ) -> list[Shot]:
+        """A Shot per stroke, for a decision at ``t``. ``caution`` (0..1) scales how many
+        spreads of the table are counted against a shot: 1 is ``sigma_k``, 0 trusts the mean."""
+        ns = len(self.strokes)
+        k = self.sigma_k * caution
+        at_cross = self.chase_offsets(t, sine, offset_now)
+        tc = t + self.t_cross
+        window = self.passage + k * self.t_std
+        worst = np.full((ns, 3), np.inf)
+        for sgn in (-1.0, 0.0, 1.0):
+            ts = tc + sgn * window
+            corner = np.column_stack([sine(i, ts[:, i]) for i in range(3)]) + at_cross
+            worst = np.minimum(worst, _gap(self.line_y, corner, corner + GOALIE_SIZE[1]))
+        clear = worst - BALL_RADIUS - k * self.y_std
+        clear = np.where(np.isfinite(clear), clear, -np.inf)
+        pred = np.column_stack([sine(i, tc[:, i]) for i in range(3)]) + at_cross
+        return [
+            Shot(s.name, float(clear[j].min()), tuple(clear[j]), tuple(pred[j]), t)
+            for j, s in enumerate(self.strokes)
+        ]
+
+    def chase_offsets(self, t: float, sine: SineModel, offset_now: np.ndarray) -> np.ndarray:
+        """Each goalie's chase offset (m) when the ball reaches its line, (strokes, 3).
+
+        The world's rule, step by step at the control rate: until the ball is 1.5 m short of a
+        goalie's x the offset decays toward zero at the chase speed; while the ball is in that
+        zone the offset moves at the chase speed toward the ball's line minus the goalie's sine.
+        The decay before the first zone is applied in one go; the zones are stepped through,
+        all strokes and goalies at once.
+        """
+        o0 = np.asarray(offset_now, dtype=float)
+        ns = len(self.strokes)
+        if self.chase_speed <= 0:
+            return np.broadcast_to(o0, (ns, 3)).copy()
+        dt = CONTROL_DT
+        cap = self.chase_speed * dt
+        first = max(float(self.zone_start.min()), 0.0)
+        k0 = int(np.floor(first / dt))
+        k1 = int(np.ceil(float(self.t_cross.max()) / dt))
+        rel = dt * np.arange(k0, k1 + 1)
+        decayed = np.sign(o0) * np.maximum(np.abs(o0) - self.chase_speed * rel[0], 0.0)
+        offset = np.broadcast_to(decayed, (ns, 3)).copy()
+        at_cross = offset.copy()
+        sine_k = np.column_stack([sine(i, t + rel) for i in range(3)])  # (K, 3)
+        line = self.line_y - self.anchor
+        for k in range(len(rel)):
+            before = rel[k] < self.t_cross
+            chasing = (rel[k] >= self.zone_start) & before
+            want = np.where(chasing, line - sine_k[k], 0.0)
+            offset += np.minimum(np.maximum(want - offset, -cap), cap)
+            at_cross = np.where(before, offset, at_cross)
+        return at_cross
+
+    def choose(
+        self, t: float, sine: SineModel, offset_now: np.ndarray, caution: float = 1.0
+    ) -> Shot | None:
+        """The stroke with the largest least clearance, if that clears ``threshold``."""
+        shots = self.evaluate(t, sine, offset_now, caution)
+        best = max(shots, key=lambda s: s.clearance)
+        return best if best.clearance > self.threshold else None
+
+
+def _gap(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Signed distance from y to the interval [lo, hi]: positive outside, negative inside."""
+    outside = np.maximum(lo - y, y - hi)
+    inside = -np.minimum(y - lo, hi - y)
+    return np.where(outside > 0, outside, inside)

@@ -1,0 +1,362 @@
+"""The robot: a finite state machine over the estimator, predictors, chooser and motion queue.
+
+States, as in the report, each with integer substates:
+
+* ``precycle``: move to the rest pose; then ``waiting``.
+* ``waiting``: estimate, predict; when the ball is ready and the chooser finds an open shot,
+  queue that stroke's setup and go to ``pre_stroke``.
+* ``pre_stroke``: moving to the prestroke pose (0), then settling there (1); when settled,
+  check the shot again and swing (``stroke``), or give it up (back to ``waiting``).
+* ``stroke``: the swing itself.
+* ``pre_recover``, ``recover``: poststroke -> prerecovery -> rest pose; then ``waiting``.
+* ``user``: under user control (a key in the viewer, or ``enter_user``); ``leave_user``
+  resumes through ``precycle``.
+
+A transition out of a moving state happens only once the queue is done and the sensed
+configuration is within ``q_tol`` of the target and every joint is slower than ``qd_tol``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from batter.robot.chooser import Chooser, Shot
+from batter.robot.estimator import Estimate, StateEstimator
+from batter.robot.learner import Observation as BallTrack
+from batter.robot.learner import StrokeLearner
+from batter.robot.predictor import SineFit, SinePredictor
+from batter.strokes.motion import MotionQueue, Segment
+from batter.strokes.table import StrokeTable
+from batter.world.interface import Observation, Setpoint
+from batter.world.levels import Level
+from batter.world.model import CONTROL_DT, GOALIE_X
+from batter.world.referee import MAX_BALLS
+
+READY_WAIT = 0.2
+"""The estimator's 10 still frames before a respawned ball counts as ready (s)."""
+
+
+def shot_cycle(strokes: Sequence[StrokeTable]) -> float:
+    """Median time from a decision until the next ball can be ready (s): the ball's time to
+    the goal line, the recovery after it, and the estimator's wait for a resting ball."""
+    times = []
+    for s in strokes:
+        goal = s.crossings[-1].t
+        if not np.isfinite(goal):
+            continue
+        swing_end = s.setup_time + (s.frames["stroke"] + s.frames["pre_recover"]) * CONTROL_DT
+        recover = s.frames["recover"] * CONTROL_DT
+        times.append(max(goal, swing_end + recover) + READY_WAIT)
+    return float(np.median(times)) if times else 3.0
+
+
+STATES = ("precycle", "waiting", "pre_stroke", "stroke", "pre_recover", "recover", "user")
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Tunables of the robot."""
+
+    q_tol: float = 0.02
+    """Largest joint error at a transition (rad)."""
+    qd_tol: float = 0.15
+    """Largest joint speed at a transition (rad/s)."""
+    threshold: float = 0.03
+    """Least clearance worth a shot (m)."""
+    sigma_k: float = 1.0
+    """Spreads of the stroke tables counted into a clearance (1)."""
+    settle_limit: int = 15
+    """Control steps to wait for the prestroke pose to settle before giving up the shot."""
+    offset_floor: float = 0.03
+    """A median residual from a goalie's fit above this means it still carries a chase
+    offset (m); below it, the residual is blob noise (up to a pixel, 1.7 to 2.8 cm)."""
+    chase_zone_x: float = 0.3
+    """While the ball is beyond this x (m) a goalie may chase, so goalie samples are kept out of
+    the sine fits: the first goalie line is 2.0 m, and chasing starts 1.5 m short of it."""
+    trust_fraction: float = 0.5
+    """A sine fit is trusted for shooting once its history spans this fraction of its period."""
+    precycle_frames: int = 25
+    learn_strokes: bool = True
+    """Learn each stroke's bias in this game from the camera's view of its balls."""
+    relaxed_slack: float = 2.0
+    """Urgency: with at least this many shot cycles of time left per ball not yet played, every
+    shot is judged with full caution (``sigma_k`` spreads); with one cycle or less, on its mean
+    path alone; linearly in between (cycles)."""
+
+
+@dataclass
+class ShotLog:
+    """What the robot decided, for reports."""
+
+    t: float
+    shot: Shot
+    swung: bool = True
+
+
+@dataclass
+class Robot:
+    """The Event C robot. Implements the game's Controller protocol."""
+
+    strokes: Sequence[StrokeTable]
+    level: Level
+    config: RobotConfig = field(default_factory=RobotConfig)
+
+    def __post_init__(self) -> None:
+        self.estimator = StateEstimator()
+        self.predictor = SinePredictor()
+        self.chooser = Chooser(
+            self.strokes,
+            self.level.chase_speed,
+            self.level.chase_anchor,
+            self.config.threshold,
+            self.config.sigma_k,
+        )
+        self._by_name = {s.name: s for s in self.strokes}
+        self.rest = np.array(self.strokes[0].pose("postrecovery"))
+        self.queue = MotionQueue(self.rest)
+        self._state = "precycle"
+        self.substate = 0
+        self._started = False
+        self._shot: Shot | None = None
+        self._pending: list[Segment] = []
+        self._settle = 0
+        self._residuals: list[deque[float]] = [deque(maxlen=5) for _ in range(3)]
+        self.shots: list[ShotLog] = []
+        self.last_estimate: Estimate | None = None
+        self.transitions: list[tuple[float, str]] = []
+        """(time (s), state entered), in order."""
+        self._t = 0.0
+        self.cycle = shot_cycle(self.strokes)
+        self.learner = StrokeLearner(self.chooser.strokes)
+        self._track: BallTrack | None = None
+        """Time one shot takes from decision until the next ball can be ready (s)."""
+        self._zone_start: float | None = None
+        self._clean_after = 0.0
+
+    # --- the Controller protocol -----------------------------------------------------------
+
+    @property
+    def state(self) -> str:
+        return self._state
+
+    def step(self, obs: Observation) -> Setpoint:
+        self._t = obs.t
+        self.predictor.start_cycle()
+        est = self.estimator.update(obs.t, obs.blobs)
+        self.last_estimate = est
+        self._learn(est)
+        self._watch_ball(est)
+        if not self._started:
+            self._started = True
+            self.queue.push(Segment(obs.q, self.rest, self.config.precycle_frames, "precycle"))
+        handler = getattr(self, f"_on_{self._state}")
+        handler(obs, est)
+        return self.queue.next()
+
+    # --- user control ----------------------------------------------------------------------
+
+    def enter_user(self) -> None:
+        """Stop the game logic and hold the current target until ``leave_user``."""
+        if self._state != "user":
+            self.queue.clear()
+            self._goto("user")
+
+    def leave_user(self) -> None:
+        if self._state == "user":
+            self._started = False  # re-enter precycle from wherever the arm is
+            self._goto("precycle")
+
+    def user_move(self, q: np.ndarray, frames: int = 25) -> None:
+        """In the user state, move to ``q`` over ``frames`` steps."""
+        if self._state == "user":
+            self.queue.push(Segment(self.queue.target, np.asarray(q, dtype=float), frames, "user"))
+
+    # --- states ----------------------------------------------------------------------------
+
+    def _on_precycle(self, obs: Observation, est: Estimate) -> None:
+        if self._arrived(obs):
+            self._goto("waiting")
+
+    def _on_waiting(self, obs: Observation, est: Estimate) -> None:
+        if not est.ball_ready:
+            self.substate = 0
+            return
+        self.substate = 1
+        shot = self._choose(obs.t)
+        if shot is None:
+            return
+        table = self._by_name[shot.stroke]
+        segments = table.segments(self.queue.target)
+        self.queue.push(segments[0])
+        self.queue.push(segments[1])
+        self._pending = segments[2:]
+        self._shot = shot
+        self._settle = 0
+        self.shots.append(ShotLog(obs.t, shot))
+        self._goto("pre_stroke")
+
+    def _on_pre_stroke(self, obs: Observation, est: Estimate) -> None:
+        if not self.queue.empty:
+            return
+        self.substate = 1
+        if not self._arrived(obs):
+            self._settle += 1
+            if self._settle <= self.config.settle_limit:
+                return
+        if self._settle > 0:
+            # Late: the table's timing no longer holds. Swing only if still clear, else give up.
+            assert self._shot is not None
+            table = self._by_name[self._shot.stroke]
+            # Swinging now is a decision taken setup_time ago, as far as the table's times go.
+            equivalent = obs.t - table.setup_time
+            again = next(
+                s
+                for s in self.chooser.evaluate(equivalent, self.sine_model, self._offsets())
+                if s.stroke == table.name
+            )
+            if again.clearance <= self.config.threshold or self._settle > self.config.settle_limit:
+                self.shots[-1].swung = False
+                self.queue.push(
+                    Segment(self.queue.target, self.rest, self.config.precycle_frames, "precycle")
+                )
+                self._pending = []
+                self._goto("precycle")
+                return
+        self.queue.push(self._pending[0])
+        self._finish_track()
+        assert self._shot is not None
+        self._track = BallTrack(self._shot.stroke)
+        self._goto("stroke")
+
+    def _on_stroke(self, obs: Observation, est: Estimate) -> None:
+        if self.queue.empty:
+            self.queue.push(self._pending[1])
+            self._goto("pre_recover")
+
+    def _on_pre_recover(self, obs: Observation, est: Estimate) -> None:
+        if self.queue.empty and self._arrived(obs, loose=True):
+            self.queue.push(self._pending[2])
+            self._goto("recover")
+
+    def _on_recover(self, obs: Observation, est: Estimate) -> None:
+        if self._arrived(obs):
+            self._pending = []
+            self._goto("waiting")
+
+    def _on_user(self, obs: Observation, est: Estimate) -> None:
+        self.substate = 0 if self.queue.empty else 1
+
+    # --- helpers ---------------------------------------------------------------------------
+
+    def _goto(self, state: str) -> None:
+        self._state = state
+        self.substate = 0
+        self.transitions.append((self._t, state))
+
+    def _arrived(self, obs: Observation, loose: bool = False) -> bool:
+        if not self.queue.empty:
+            return False
+        tol = self.config.q_tol * (5 if loose else 1)
+        qd_tol = self.config.qd_tol * (10 if loose else 1)
+        err = np.abs(obs.q - self.queue.target)
+        return bool(np.all(err < tol) and np.all(np.abs(obs.qd) < qd_tol))
+
+    def _watch_ball(self, est: Estimate) -> None:
+        """Follow the last shot's ball, and learn from it once it is over."""
+        if self._track is None:
+            return
+        if self._track.ended or (est.ball_ready and self._track.xs):
+            self._finish_track()  # blocked, turned back, or a new ball rests at the start
+        elif est.ball is not None and est.ball[0] > GOALIE_X[0] - 0.5:
+            self._track.add(float(est.ball[0]), float(est.ball[1]))
+
+    def _finish_track(self) -> None:
+        if self._track is not None and self.config.learn_strokes:
+            self.learner.learn(self._track)
+            self.chooser.learned(*self.learner.corrections())
+        self._track = None
+
+    def _learn(self, est: Estimate) -> None:
+        """Feed the goalie fits with samples that can hold no chase offset.
+
+        A goalie chases only while the ball is within 1.5 m short of its line, and its offset
+        then decays at the chase speed, so for as long again at most. Samples from the moment
+        the ball enters the zone until that long after it leaves are kept out of the fits.
+        """
+        t = est.t
+        in_zone = est.ball is None and self._zone_start is not None
+        if est.ball is not None and est.ball[0] > self.config.chase_zone_x:
+            in_zone = True
+        if in_zone:
+            if self._zone_start is None:
+                self._zone_start = t
+            self._clean_after = t + (t - self._zone_start) + 0.1
+        elif self._zone_start is not None:
+            self._zone_start = None
+        clean = self._zone_start is None and t >= self._clean_after
+        for i in range(3):
+            y = est.goalie_y[i]
+            if not np.isfinite(y):
+                continue
+            name = f"goalie{i + 1}"
+            fit = self.predictor.fits.get(name)
+            if fit is not None:
+                self._residuals[i].append(y - float(fit(t)))
+            if clean:
+                self.predictor.add_point(t, {name: y})
+
+    def sine_model(self, i: int, times: np.ndarray) -> np.ndarray:
+        """Goalie i's predicted corner y (m) at ``times`` (s), without chase; NaN before a fit.
+
+        For the robot's own decisions: it refits when a fit is due. Observers use
+        ``peek_model``."""
+        return _evaluate(self.predictor.fit(f"goalie{i + 1}"), times)
+
+    def peek_model(self, i: int, times: np.ndarray) -> np.ndarray:
+        """``sine_model`` from the last fit as it stands, for observers (reports, viewers): it
+        never fits, so watching the robot cannot change what it does next."""
+        return _evaluate(self.predictor.peek(f"goalie{i + 1}"), times)
+
+    def _offsets(self) -> np.ndarray:
+        """Each goalie's chase offset now (m): the median of its last residuals, if clearly one."""
+        out = np.zeros(3)
+        for i in range(3):
+            r = self._residuals[i]
+            if len(r) >= 3:
+                m = float(np.median(r))
+                out[i] = m if abs(m) > self.config.offset_floor else 0.0
+        return out
+
+    def _choose(self, t: float) -> Shot | None:
+        for i in range(3):
+            fit = self.predictor.fit(f"goalie{i + 1}")
+            if fit is None:
+                return None
+            if self.predictor.span(f"goalie{i + 1}") < self.config.trust_fraction * fit.period:
+                return None  # too little of a period seen to extrapolate seconds ahead
+        return self.chooser.choose(t, self.sine_model, self._offsets(), self.caution(t))
+
+    def caution(self, t: float) -> float:
+        """How much of a stroke's spread counts against a shot now (0..1).
+
+        Ten balls in the level's time: a robot that waits for certain holes while time runs
+        out scores nothing with the balls it never plays. So when the time left per ball
+        shrinks below ``relaxed_slack`` shot cycles, the spread counts for less, down to
+        nothing at one cycle per ball, where a shot at the mean path beats no shot.
+        """
+        left = MAX_BALLS - sum(s.swung for s in self.shots)
+        if left <= 0:
+            return 1.0
+        slack = (self.level.time_limit - t) / left / self.cycle
+        lo, hi = 1.0, self.config.relaxed_slack
+        return float(np.clip((slack - lo) / (hi - lo), 0.0, 1.0)) if hi > lo else 1.0
+
+
+def _evaluate(fit: SineFit | None, times: np.ndarray) -> np.ndarray:
+    if fit is None:
+        return np.full(len(times), np.nan)
+    return np.asarray(fit(times))

@@ -1,0 +1,111 @@
+"""The strokes a game plays with, from several directories or files mixed in order.
+
+``batter-play --strokes A B C`` loads A, then B, then C. A later table replaces an earlier one
+of the same name or the same target (goal-line y it was searched for), and says so. Two tables
+of one name in one source are an error naming both files. The robot waits in one rest pose
+between shots and every table's timing counts from it, so a mix of rest poses is refused with
+the command that re-measures the odd table from the others' pose.
+"""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from batter.base.errors import BatterError
+from batter.strokes.table import StrokeTable, load
+from batter.world import tx90l
+
+
+@dataclass(frozen=True)
+class LoadedTable:
+    table: StrokeTable
+    path: Path
+    """The file it came from."""
+
+
+@dataclass(frozen=True)
+class StrokeSet:
+    """The tables a game plays with, in a stable order (by name), and how they were mixed."""
+
+    entries: tuple[LoadedTable, ...]
+    replaced: tuple[str, ...]
+    """One line per table a later source replaced."""
+
+    @property
+    def tables(self) -> list[StrokeTable]:
+        return [e.table for e in self.entries]
+
+
+def pose_name(q: np.ndarray) -> str:
+    for name, pose in (("READY", tx90l.READY), ("HOME", tx90l.HOME)):
+        if np.allclose(q, pose, atol=1e-6):
+            return name
+    return "[" + ", ".join(f"{v:.3f}" for v in q) + "]"
+
+
+def _source_files(source: Path) -> list[Path]:
+    if source.is_dir():
+        files = sorted(p for p in source.glob("*.json") if p.is_file())
+        if not files:
+            raise BatterError(f"no stroke tables (*.json) in {source}")
+        return files
+    if source.exists():
+        return [source]
+    raise BatterError(f"stroke directory or table {source} does not exist")
+
+
+def _same_target(a: StrokeTable, b: StrokeTable) -> bool:
+    return a.target_y is not None and b.target_y is not None and abs(a.target_y - b.target_y) < 1e-9
+
+
+def load_set(sources: list[Path]) -> StrokeSet:
+    """The mix of ``sources`` (stroke directories or table files), later ones first."""
+    if not sources:
+        raise BatterError("no stroke sources given")
+    entries: list[LoadedTable] = []
+    replaced: list[str] = []
+    for source in sources:
+        mine: dict[str, LoadedTable] = {}
+        for path in _source_files(Path(source)):
+            t = load(path)
+            if t.name in mine:
+                raise BatterError(
+                    f"two stroke tables named {t.name!r}: {mine[t.name].path} and {path}"
+                )
+            mine[t.name] = LoadedTable(t, path)
+        for new in mine.values():
+            keep = []
+            for old in entries:
+                if old.table.name == new.table.name or _same_target(old.table, new.table):
+                    replaced.append(f"{new.path} replaces {old.path}")
+                else:
+                    keep.append(old)
+            entries = [*keep, new]
+    entries.sort(key=lambda e: e.table.name)
+    check_rest(entries)
+    return StrokeSet(tuple(entries), tuple(replaced))
+
+
+def check_rest(entries: list[LoadedTable]) -> None:
+    """Refuse a mix of rest poses, naming the odd table and the command that fixes it."""
+    poses = [e.table.pose("postrecovery") for e in entries]
+    counts = [sum(np.allclose(p, q, atol=1e-6) for q in poses) for p in poses]
+    common = poses[int(np.argmax(counts))]
+    for e, p in zip(entries, poses, strict=True):
+        if not np.allclose(p, common, atol=1e-6):
+            rest = pose_name(common)
+            out = Path(f"remeasured-{rest.lower()}")
+            fix = (
+                f"batter-remeasure {shlex.quote(str(e.path))} --rest {rest.lower()} "
+                f"--out {shlex.quote(str(out))}"
+                if rest in ("READY", "HOME")
+                else "batter-remeasure with the others' --rest"
+            )
+            raise BatterError(
+                f"{e.path} rests in {pose_name(p)}, the other strokes in {rest}; the robot "
+                f"waits in one pose. Re-measure it from there: {fix}"
+            )

@@ -1,0 +1,57 @@
+"""``batter-report``: rebuild a search, set or play report from its folder, running nothing;
+or build the shipped strokes' report.
+
+    batter-report RUN_DIR
+    batter-report --shipped [--out reports/strokes] [--noise default]
+
+Which report a folder holds is read from the file that marks it; each builder is imported by
+name, so this command knows neither the optimizer nor the robot until a folder asks for one.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from pathlib import Path
+
+from batter.base.cli import ArgumentParser, run
+from batter.base.errors import BatterError
+
+PROG = "batter-report"
+BUILDERS = (
+    ("set.json", "stroke_search.reports.set_report", "rebuild_set_report"),
+    ("summary.json", "stroke_search.reports.search_report", "build_search_report"),
+    ("play.json", "batter.play.play_report", "build_play_report"),
+    ("games.json", "batter.play.games_report", "rebuild_games_report"),
+)
+"""The file that marks a kind of run folder, and the function that builds its report."""
+
+
+def report(argv: list[str] | None) -> int:
+    ap = ArgumentParser(prog=PROG, description="Rebuild a report from a run folder.")
+    ap.add_argument("run_dir", type=Path, nargs="?")
+    ap.add_argument("--shipped", action="store_true", help="the shipped strokes' report")
+    ap.add_argument("--out", type=Path, default=Path("reports/strokes"), help="for --shipped")
+    ap.add_argument("--noise", default="default", help="for --shipped")
+    a = ap.parse_args(argv)
+    if a.shipped:
+        from stroke_search.reports.set_report import build_shipped_report
+
+        print(f"wrote {build_shipped_report(a.out, a.noise)}")
+        return 0
+    d: Path | None = a.run_dir
+    if d is None:
+        raise BatterError("give a run folder, or --shipped")
+    if not d.is_dir():
+        raise BatterError(f"{d} is not a directory")
+    for marker, module, name in BUILDERS:
+        if (d / marker).is_file():
+            page = getattr(import_module(module), name)(d)
+            print(f"wrote {page}")
+            return 0
+    raise BatterError(
+        f"{d} holds no report's data: neither a search ({', '.join(m for m, _, _ in BUILDERS)})"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(PROG, lambda: report(argv))

@@ -1,0 +1,401 @@
+"""``batter-search``: search stroke space for one target or a whole set, and write the winners'
+stroke tables, measured from the pose the robot waits in, ready for ``batter-play --strokes``.
+
+batter-search (--target T | --targets T,T,... | --set) [--trials 500] [--rollouts N]
+              [--noise PRESET] [--sampler S] [--seed N] [--storage URL] [--resume]
+              [--out DIR] [--rest home|ready] [--warm-start TABLE|DIR ...] [--quiet]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import optuna
+
+from batter.base.cli import ArgumentParser, positive_int, run, seed_int
+from batter.base.errors import BatterError
+from batter.strokes.table import StrokeTable, load, save
+from stroke_search.engine.measure import StrokeSpec
+from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
+from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
+from stroke_search.loop.pruning import PRUNERS
+from stroke_search.loop.run_folder import RunFolder, write_json
+from stroke_search.loop.search import SearchResult, run_search, warm_start_params, write_outputs
+from stroke_search.loop.study import open_storage
+from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
+from stroke_search.loop.verdict import Verdict, judge, standing
+from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
+from stroke_search.reports.figures import draw_fan, fan_data
+from stroke_search.reports.search_report import build_search_report
+
+PROG = "batter-search"
+DEFAULTS: dict[str, Any] = {
+    "trials": 500,
+    "rollouts": 32,
+    "noise": "default",
+    "sampler": "tpe",
+    "seed": 0,
+    "batch": 8,
+    "rest": "home",
+    "pruner": "none",
+}
+"""Defaults of the settings a resume may leave out (they are then the first run's)."""
+
+
+def parser() -> ArgumentParser:
+    ap = ArgumentParser(
+        prog=PROG,
+        description="Search stroke space with Optuna and noisy MuJoCo rollouts. The tables "
+        f"written are measured from the {PLAY_REST.upper()} pose the robot waits in.",
+    )
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--target", help="left, center, right, or a goal-line y in metres")
+    which.add_argument("--targets", help="several targets, comma-separated: one study each")
+    which.add_argument(
+        "--set", action="store_true", help=f"the shipped set's targets ({','.join(SET_TARGETS)})"
+    )
+    ap.add_argument("--trials", type=positive_int, help="trials per target (default 500)")
+    ap.add_argument("--rollouts", type=positive_int, help="noisy rollouts per trial (default 32)")
+    ap.add_argument("--noise", help="noise preset (default 'default'); see docs")
+    ap.add_argument("--sampler", help="tpe (default), cmaes or random")
+    ap.add_argument("--seed", type=seed_int, help=f"0..{MAX_SEED} (default 0)")
+    ap.add_argument(
+        "--storage",
+        help="RDB URL (sqlite:///f.db, postgresql://...); default a journal file in --out",
+    )
+    ap.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out; settings left out are the first run's",
+    )
+    ap.add_argument(
+        "--out", type=Path, help="run folder (default runs/<target>-<seed>, runs/set-<seed>)"
+    )
+    ap.add_argument(
+        "--batch", type=positive_int, help="trials per batched rollout call (default 8)"
+    )
+    ap.add_argument(
+        "--rest",
+        help="rest pose the search starts strokes from: home (default; faster, tighter strokes) "
+        f"or ready; either way the tables are measured from {PLAY_REST}",
+    )
+    ap.add_argument(
+        "--warm-start",
+        type=Path,
+        action="append",
+        metavar="TABLE|DIR",
+        help="a stroke table whose parameters a new study tries first, or a stroke directory "
+        "whose table for each target is (search_<target>.json); repeatable",
+    )
+    ap.add_argument(
+        "--pruner",
+        help=f"stop hopeless trials on their first rollouts: {', '.join(PRUNERS)} "
+        f"(default {DEFAULTS['pruner']})",
+    )
+    ap.add_argument("--quiet", action="store_true", help="print only the verdicts")
+    return ap
+
+
+def given_settings(a: argparse.Namespace) -> set[str]:
+    keys = [*DEFAULTS, "storage"]
+    out = {k for k in keys if getattr(a, k) is not None}
+    if a.warm_start:
+        out.add("warm_start")
+    if a.target is not None or a.targets is not None or a.set:
+        out.add("target")
+    return out
+
+
+def warm_params_for(
+    name: str, sources: list[Path], notes: list[str]
+) -> tuple[dict[str, float], ...]:
+    params = []
+    for src in sources:
+        if src.is_dir():
+            p = src / f"search_{name}.json"
+            if not p.is_file():
+                notes.append(f"{name}: no {p.name} in {src} to warm-start from")
+                continue
+            params.append(warm_start_params(load(p)))
+        else:
+            params.append(warm_start_params(load(src)))
+    return tuple(params)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One target's search: its config and its run folder."""
+
+    cfg: SearchConfig
+    folder: RunFolder
+
+
+def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
+    """Every target's config, checked against its run folder, before anything is written."""
+    given = given_settings(a)
+    is_set = a.set or a.targets is not None
+    out: Path | None = a.out
+    first: SearchConfig | None = None
+    if a.target is None and not is_set:
+        if not (a.resume and out is not None):
+            raise BatterError("give --target, --targets or --set (or --resume with --out)")
+        folder = RunFolder(out)
+        if not folder.config.is_file():
+            is_set = (out / "set.json").is_file()
+            if not is_set:
+                raise BatterError(f"--resume: {out} holds no search to continue (no config.json)")
+        else:
+            first = read_config(folder.config)
+    if is_set and a.target is None and a.targets is None and not a.set:
+        targets = _set_targets(RunFolder(out))  # type: ignore[arg-type]
+    elif is_set:
+        targets = (
+            parse_targets(a.targets)
+            if a.targets is not None
+            else [parse_target(t) for t in SET_TARGETS]
+        )
+    elif first is not None:
+        targets = [(first.target, first.target_y)]
+    else:
+        targets = [parse_target(a.target)]
+    settings: dict[str, Any] = {
+        k: (getattr(a, k) if getattr(a, k) is not None else v) for k, v in DEFAULTS.items()
+    }
+    if out is None:
+        out = Path("runs") / (
+            f"set-{settings['seed']}" if is_set else f"{targets[0][0]}-{settings['seed']}"
+        )
+    root = RunFolder(out)
+    root.check_usable()
+    jobs: list[Job] = []
+    notes: list[str] = []
+    for name, y in targets:
+        folder = root.sub(name) if is_set else root
+        asked = SearchConfig(
+            name,
+            y,
+            trials=settings["trials"],
+            rollouts=settings["rollouts"],
+            noise=settings["noise"],
+            sampler=settings["sampler"],
+            seed=settings["seed"],
+            storage=a.storage,
+            resume=a.resume,
+            out=folder.root,
+            batch=settings["batch"],
+            rest=settings["rest"],
+            pruner=settings["pruner"],
+            warm_start=warm_params_for(name, list(a.warm_start or []), notes),
+        )
+        jobs.append(Job(folder.resolve(asked, given), folder))
+    if is_set and not a.resume and (root.root / "set.json").exists():
+        raise BatterError(
+            f"{root.root} holds a set already; pass --resume to continue it, or choose another --out"
+        )
+    for n in notes:
+        print(f"{PROG}: note: {n}", file=sys.stderr)
+    return jobs, root, is_set
+
+
+def _set_targets(root: RunFolder) -> list[tuple[str, float]]:
+    import json
+
+    try:
+        data = json.loads((root.root / "set.json").read_text())
+        return [(str(n), float(y)) for n, y in data["targets"]]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise BatterError(f"{root.root / 'set.json'} is damaged: {e}") from None
+
+
+def no_stroke_message(study: optuna.Study, name: str, y: float, unplayable: int) -> str:
+    """Why a search has no winner, in one line: what became of its trials."""
+    trials = study.get_trials(deepcopy=False)
+    reasons = Counter(
+        str(t.user_attrs.get("reason", t.state.name.lower()))
+        for t in trials
+        if t.state != optuna.trial.TrialState.COMPLETE
+    )
+    common = ", ".join(f"{k} ({v})" for k, v in reasons.most_common(3))
+    if unplayable:
+        return (
+            f"no playable stroke for target {name} (y = {y:+.2f} m): the best {unplayable} of "
+            f"{len(trials)} trials never scored when measured again; try more trials"
+        )
+    return (
+        f"no stroke reaches target {name} (y = {y:+.2f} m): none of {len(trials)} trials "
+        f"gave a feasible stroke; {common or 'no trials ran'}"
+    )
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one target's search left behind."""
+
+    winner: StrokeTable | None
+    verdict_lines: tuple[str, ...]
+    interrupted: bool
+
+
+def search_one(job: Job, quiet: bool, label: str) -> Outcome:
+    cfg = job.cfg
+    if cfg.resume and job.folder.config.is_file():
+        print(f"{label}resuming study {cfg.study_name} in {job.folder.root}", file=sys.stderr)
+    write_json(job.folder.config, cfg.to_json())
+    start = time.perf_counter()
+    tty = sys.stderr.isatty()
+
+    def progress(done: int, total: int, best: float) -> None:
+        if quiet:
+            return
+        width = 30
+        filled = int(width * done / max(total, 1))
+        bar = "#" * filled + "-" * (width - filled)
+        line = f"{label}[{bar}] {done}/{total} trials  best cost {best:.4f}  {time.perf_counter() - start:.0f} s"
+        print(
+            ("\r\033[K" if tty else "") + line, end="" if tty else "\n", file=sys.stderr, flush=True
+        )
+
+    result = run_search(cfg, progress)
+    if tty and not quiet:
+        print(file=sys.stderr)
+    if cfg.resume:
+        print(
+            f"{label}study {cfg.study_name}: {len(result.study.trials)} trials done",
+            file=sys.stderr,
+        )
+    if result.winner is None and not result.interrupted:
+        write_outputs(cfg, result)
+        raise BatterError(
+            no_stroke_message(result.study, cfg.target, cfg.target_y, result.unplayable)
+        )
+    verdict, baselines = judge_winner(cfg, result) if result.winner is not None else (None, None)
+    written = write_outputs(cfg, result, verdict.to_json() if verdict else None)
+    if result.winner is not None:
+        draw_fan(
+            fan_data([result.winner.name], result.top_results[:1]),
+            cfg.out / "winner_paths.png",
+            f"{result.winner.name}: {result.winner.rollouts} noisy rollouts ({cfg.noise})",
+        )
+        written.append(cfg.out / "winner_paths.png")
+        assert baselines is not None
+        written.extend(save_artifacts(cfg, result, baselines))
+        written.append(build_search_report(cfg.out))
+    done = len(result.study.trials)
+    if not quiet:
+        print(
+            f"{label}{done} trials in {result.seconds:.1f} s (+{result.eval_seconds:.1f} s to measure "
+            f"the top {len(result.top)} from {PLAY_REST})"
+            f"{' - interrupted, kept what was done' if result.interrupted else ''}"
+        )
+    if result.winner is None:
+        return Outcome(None, (), True)
+    lines = tuple(verdict.lines()) if verdict else ()
+    for line in lines:
+        print(f"{label}{line}")
+    if not quiet:
+        for p in written:
+            print(f"{label}wrote {p}")
+    return Outcome(result.winner, lines, result.interrupted)
+
+
+def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Baselines]:
+    """The verdict on the winner, and the baselines' rollouts it was judged against."""
+    assert result.winner is not None
+    w = result.winner
+    b = measure_baselines(
+        cfg.target, cfg.target_y, cfg.noise, w.rollouts, cfg.seed + 1, result.play_engine
+    )
+    hand = next(standing(n, r, cfg.target_y) for n, r in b.hand if n == b.hand_nearest)
+    shipped = standing(*b.shipped, cfg.target_y) if b.shipped else None
+    hint = f"{shipped_dir(cfg.noise)}/{b.shipped[0]}.json" if b.shipped else "TABLE"
+    verdict = judge(
+        cfg.target,
+        cfg.target_y,
+        standing(w.name, result.top_results[0], cfg.target_y),
+        hand,
+        shipped,
+        cfg.trials,
+        hint,
+    )
+    return verdict, b
+
+
+def save_artifacts(cfg: SearchConfig, result: SearchResult, b: Baselines) -> list[Path]:
+    """Rollouts of the top candidates and of the baselines (same noise, same draws), and the
+    winner's nominal replay, so that reports rebuild without running anything."""
+    assert result.winner is not None
+    groups = {
+        "top": [(t.name, r) for t, r in zip(result.top, result.top_results, strict=True)],
+        "baseline": [*b.hand, *([b.shipped] if b.shipped else [])],
+    }
+    save_results(cfg.out / RESULTS, groups)
+    w = result.winner
+    spec = StrokeSpec(w.name, w.waypoints, w.frames, w.kind, w.target_y)
+    save_film(cfg.out / FILM, replay_qpos(result.play_engine, spec))
+    return [cfg.out / RESULTS, cfg.out / FILM]
+
+
+def search(argv: list[str] | None) -> int:
+    a = parser().parse_args(argv)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    jobs, root, is_set = plan(a)
+    if jobs[0].cfg.storage is not None:
+        open_storage(jobs[0].cfg.storage, root.root)  # unreachable: refused before writing
+    if is_set:
+        write_json(
+            root.root / "set.json",
+            {"targets": [[j.cfg.target, j.cfg.target_y] for j in jobs]},
+        )
+    outcomes = []
+    failed = []
+    for k, job in enumerate(jobs):
+        label = f"[{job.cfg.target} {k + 1}/{len(jobs)}] " if is_set else ""
+        try:
+            o = search_one(job, a.quiet, label)
+        except BatterError as e:
+            if not is_set:
+                raise
+            print(f"{PROG}: {label}{e}", file=sys.stderr)
+            failed.append(job.cfg.target)
+            continue
+        outcomes.append((job, o))
+        if o.interrupted:
+            break
+    interrupted = any(o.interrupted for _, o in outcomes)
+    if is_set:
+        finish_set(root, outcomes, a.quiet)
+        if failed:
+            print(f"{PROG}: no stroke for {', '.join(failed)}; the set lacks them", file=sys.stderr)
+            return 1
+    return 130 if interrupted else 0
+
+
+def finish_set(root: RunFolder, outcomes: list[tuple[Job, Outcome]], quiet: bool) -> None:
+    """Gather the winners into one stroke directory, and report on the set."""
+    winners = [o.winner for _, o in outcomes if o.winner is not None]
+    if not winners:
+        return
+    for w in winners:
+        save(w, root.strokes / f"{w.name}.json")
+    from stroke_search.reports.set_report import build_set_report
+
+    noise = outcomes[0][0].cfg.noise
+    page = build_set_report(root.root, root.strokes, noise)
+    if not quiet:
+        print(f"wrote {root.strokes}/ ({len(winners)} tables)")
+        print(f"wrote {page}")
+    print(f"play it: batter-play --level hard --strokes {root.strokes}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(PROG, lambda: search(argv))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,19 @@
+"""The installed search commands (pyproject's ``[project.scripts]``). Each imports its program
+inside ``batter.base.cli.run``: NumPy, MuJoCo and Optuna take most of a second to load, and a
+Ctrl-C or SIGTERM then must end in one line, as it does later."""
+
+from __future__ import annotations
+
+from batter.base.cli import launch
+
+
+def search() -> int:
+    return launch("batter-search", "stroke_search.commands.search")
+
+
+def report() -> int:
+    return launch("batter-report", "stroke_search.commands.report")
+
+
+def remeasure() -> int:
+    return launch("batter-remeasure", "stroke_search.commands.remeasure")

@@ -1,0 +1,175 @@
+"""A search's configuration: what defines its study, and the bounds of what it may ask for."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from batter.base.errors import BatterError, choose
+from batter.world import tx90l
+from stroke_search.engine.noise import PRESETS
+from stroke_search.loop.pruning import PRUNERS
+from stroke_search.loop.study import SAMPLERS
+
+RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
+"""Rest poses a search can start strokes from. From 'home' (the report's rest pose) the
+approach to each prestroke pose is long, and the search finds faster, tighter strokes than from
+'ready', where many fast approaches sweep through the ball. Whichever it starts from, a search
+measures its winners from PLAY_REST, where the robot waits."""
+PLAY_REST = "ready"
+"""The rest pose the robot waits in between shots, and so the one every table a search writes
+is measured from: its setup time and crossing times count from there."""
+
+MAX_TRIALS = 100_000
+"""Most trials one study may ask for: a study's history lives in memory (trials)."""
+MAX_ROLLOUTS = 1024
+"""Most noisy rollouts per trial: each holds a ball path in memory (rollouts)."""
+MAX_BATCH = 256
+"""Most trials rolled out in one batched call (trials)."""
+MAX_SEED = 2**32 - 1
+"""Largest seed: NumPy's and Optuna's generators take 32-bit seeds."""
+
+STUDY_FIELDS = (
+    "target",
+    "target_y",
+    "rollouts",
+    "noise",
+    "sampler",
+    "seed",
+    "rest",
+    "storage",
+    "top_k",
+    "eval_rollouts",
+    "warm_start",
+    "pruner",
+)
+"""Fields that define a study: a resumed run must agree with its first run on each of them.
+The trial budget and the batch size may change on resume."""
+
+FLAGS = {
+    "target": "--target",
+    "target_y": "--target",
+    "rollouts": "--rollouts",
+    "noise": "--noise",
+    "sampler": "--sampler",
+    "seed": "--seed",
+    "rest": "--rest",
+    "storage": "--storage",
+    "warm_start": "--warm-start",
+    "trials": "--trials",
+    "batch": "--batch",
+    "pruner": "--pruner",
+}
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    target: str
+    target_y: float
+    """Goal-line y the strokes are searched for (m)."""
+    trials: int
+    rollouts: int = 32
+    """Noisy rollouts per trial."""
+    noise: str = "default"
+    sampler: str = "tpe"
+    seed: int = 0
+    storage: str | None = None
+    resume: bool = False
+    out: Path = Path("runs/search")
+    batch: int = 8
+    """Trials asked per batched rollout call."""
+    top_k: int = 5
+    eval_rollouts: int = 64
+    """Rollouts of the final, independent measurement of the top candidates."""
+    rest: str = "home"
+    """Rest pose the search starts strokes from and returns them to: 'home' or 'ready'."""
+    warm_start: tuple[dict[str, float], ...] = ()
+    """Stroke parameters tried first in a new study (from earlier winners' tables)."""
+    pruner: str = "none"
+    """How trials are stopped early on their first rollouts (stroke_search.loop.pruning)."""
+
+    def __post_init__(self) -> None:
+        for name, value, hi in (
+            ("trials", self.trials, MAX_TRIALS),
+            ("rollouts", self.rollouts, MAX_ROLLOUTS),
+            ("batch", self.batch, MAX_BATCH),
+            ("eval_rollouts", self.eval_rollouts, MAX_ROLLOUTS),
+            ("top_k", self.top_k, 100),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
+                raise BatterError(f"{FLAGS.get(name, name)} {value!r} must be within 1..{hi}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise BatterError(f"--seed {self.seed!r} must be an integer")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise BatterError(f"--seed {self.seed} must be within 0..{MAX_SEED}")
+        if not math.isfinite(self.target_y):
+            raise BatterError(f"target y {self.target_y} is not finite")
+        choose("noise preset", self.noise, PRESETS)
+        choose("sampler", self.sampler, SAMPLERS)
+        choose("rest pose", self.rest, RESTS)
+        choose("pruner", self.pruner, PRUNERS)
+
+    @property
+    def study_name(self) -> str:
+        """Unique per study-defining setting: the target's exact y, not its rounded name."""
+        return (
+            f"{self.target}-{self.sampler}-{self.noise}-r{self.rollouts}-s{self.seed}"
+            f"-{self.rest}-y{self.target_y!r}"
+            + ("" if self.pruner == "none" else f"-{self.pruner}")
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["out"] = str(self.out)
+        d["warm_start"] = [dict(w) for w in self.warm_start]
+        return d
+
+    @classmethod
+    def from_json(cls, data: Any, source: str) -> SearchConfig:
+        """A config read back from a run folder's ``config.json``."""
+        if not isinstance(data, dict):
+            raise BatterError(f"{source} is not a search config (not a JSON object)")
+        known = {f.name for f in fields(cls)}
+        try:
+            kw = {k: v for k, v in data.items() if k in known}
+            kw["out"] = Path(kw["out"])
+            kw["warm_start"] = tuple(
+                {str(k): float(v) for k, v in w.items()} for w in kw.get("warm_start", ())
+            )
+            return cls(**kw)
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise BatterError(f"{source} is not a readable search config: {e}") from None
+
+    def conflicts(self, other: SearchConfig) -> list[str]:
+        """The study-defining settings in which ``other`` differs from this config."""
+        out = []
+        for name in STUDY_FIELDS:
+            a, b = getattr(self, name), getattr(other, name)
+            if a != b and name != "target_y":
+                out.append(f"{FLAGS.get(name, name)} {_show(b)} (the run has {_show(a)})")
+            elif name == "target_y" and a != b and self.target == other.target:
+                out.append(f"--target y {b!r} (the run has {a!r})")
+        return out
+
+
+def _show(v: object) -> str:
+    if isinstance(v, tuple):
+        return f"{len(v)} warm-start strokes" if v else "no warm start"
+    return "none" if v is None else str(v)
+
+
+def read_config(path: Path) -> SearchConfig:
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise BatterError(f"cannot read {path}: {e.strerror or e}") from None
+    try:
+        data = json.loads(text)
+    except ValueError:
+        raise BatterError(
+            f"{path} is damaged (not JSON); start a new run with another --out"
+        ) from None
+    return SearchConfig.from_json(data, str(path))

@@ -1,0 +1,121 @@
+"""The cost of a stroke from its noisy rollouts: target error + spread + penalties.
+
+Every term is in metres-equivalent and reported on its own:
+
+* ``target``: distance of the mean goal-line crossing y from the target (m), over the rollouts
+  that reached the goal line;
+* ``spread``: ``spread_weight`` x the standard deviation of that crossing (m);
+* ``miss``: ``miss_weight`` x the fraction of rollouts that did not score (post, wide, short,
+  fell off);
+* ``no_contact``, ``early_contact``, ``floor``, ``limits``: weights x the fraction of rollouts
+  in which the robot missed the ball, touched it before its swing, touched the floor or goal,
+  or broke a joint position or speed limit;
+* ``slow``: ``slow_weight`` x how far the mean ball speed at the first goalie line falls short
+  of ``fast_speed``, as a fraction of it. Chasing goalies punish slow balls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from stroke_search.engine.rollout import NO_CONTACT, SCORED, RolloutResult
+
+GOAL_LINE = 3
+TERMS = ("target", "spread", "miss", "no_contact", "early_contact", "floor", "limits", "slow")
+"""The cost's terms, in the order reports list them; the cost is their sum."""
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    spread_weight: float = 2.0
+    miss_weight: float = 1.0
+    no_contact_weight: float = 2.0
+    early_weight: float = 2.0
+    floor_weight: float = 2.0
+    limit_weight: float = 1.0
+    slow_weight: float = 1.5
+    fast_speed: float = 4.0
+    """Ball speed at the first goalie line above which there is no slow penalty (m/s)."""
+    unreached: float = 2.0
+    """Target error charged when no rollout reaches the goal line (m)."""
+
+
+@dataclass(frozen=True)
+class CostTerms:
+    """The cost of one candidate, term by term (m-equivalent)."""
+
+    target: float
+    spread: float
+    miss: float
+    no_contact: float
+    early_contact: float
+    floor: float
+    limits: float
+    slow: float
+    success_rate: float
+    """Fraction of rollouts that scored (1), for reports; not a cost term itself."""
+    mean_y: float
+    """Mean goal-line crossing y (m); NaN if none crossed."""
+    std_y: float
+    """Its standard deviation (m)."""
+    speed: float
+    """Mean ball speed at the first goalie line (m/s)."""
+
+    @property
+    def total(self) -> float:
+        return float(sum(getattr(self, name) for name in TERMS))
+
+    def as_dict(self) -> dict[str, float]:
+        d = {k: float(v) for k, v in asdict(self).items()}
+        d["total"] = self.total
+        return d
+
+
+def stroke_cost(r: RolloutResult, target_y: float, w: CostWeights | None = None) -> CostTerms:
+    w = w or CostWeights()
+    y = r.cross_y[:, GOAL_LINE]
+    reached = np.isfinite(y)
+    if reached.any():
+        mean_y = float(np.mean(y[reached]))
+        std_y = float(np.std(y[reached]))
+        target = abs(mean_y - target_y)
+    else:
+        mean_y, std_y, target = float("nan"), float("nan"), w.unreached
+    speeds = r.speed[np.isfinite(r.speed)]
+    speed = float(speeds.mean()) if speeds.size else 0.0
+    scored = r.outcome == SCORED
+    return CostTerms(
+        target=target,
+        spread=w.spread_weight * (std_y if reached.any() else 0.0),
+        miss=w.miss_weight * float(np.mean(~scored)),
+        no_contact=w.no_contact_weight * float(np.mean(r.outcome == NO_CONTACT)),
+        early_contact=w.early_weight * float(np.mean(r.early_contact)),
+        floor=w.floor_weight * float(np.mean(r.floor_contact > 0)),
+        limits=w.limit_weight * float(np.mean((r.limit_time > 0) | (r.speed_time > 0))),
+        slow=w.slow_weight * max(0.0, w.fast_speed - speed) / w.fast_speed,
+        success_rate=float(np.mean(scored)),
+        mean_y=mean_y,
+        std_y=std_y,
+        speed=speed,
+    )
+
+
+def rollout_costs(r: RolloutResult, target_y: float, w: CostWeights | None = None) -> np.ndarray:
+    """One cost per rollout, for pruners that compare trials rollout by rollout (the same
+    draw k in every trial): the rollout's own goal-line error and penalties. Their mean
+    weighs the spread less than ``stroke_cost`` does (|y - target| averages to the bias plus
+    about 0.8 spreads), which ranks candidates alike."""
+    w = w or CostWeights()
+    y = r.cross_y[:, GOAL_LINE]
+    speed = np.where(np.isfinite(r.speed), r.speed, 0.0)
+    return (
+        np.where(np.isfinite(y), np.abs(y - target_y), w.unreached)
+        + w.miss_weight * (r.outcome != SCORED)
+        + w.no_contact_weight * (r.outcome == NO_CONTACT)
+        + w.early_weight * r.early_contact
+        + w.floor_weight * (r.floor_contact > 0)
+        + w.limit_weight * ((r.limit_time > 0) | (r.speed_time > 0))
+        + w.slow_weight * np.maximum(0.0, w.fast_speed - speed) / w.fast_speed
+    )

@@ -1,0 +1,381 @@
+"""The search loop: ask Optuna for strokes in batches, roll them out, tell it their cost."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import optuna
+from optuna.trial import TrialState
+
+from batter.base.errors import BatterError
+from batter.strokes.table import StrokeTable, save
+from stroke_search.engine.measure import StrokeSpec, measure, programs
+from stroke_search.engine.noise import Perturbation, get_preset
+from stroke_search.engine.rollout import RolloutEngine, RolloutResult
+from stroke_search.loop import workers
+from stroke_search.loop.candidates import Candidate, CandidateBuilder, StrokeParams
+from stroke_search.loop.config import PLAY_REST, RESTS, SearchConfig
+from stroke_search.loop.cost import CostTerms, CostWeights, rollout_costs, stroke_cost
+from stroke_search.loop.interrupt import GentleStop
+from stroke_search.loop.pruning import make_pruner, stages
+from stroke_search.loop.remeasure import moved
+from stroke_search.loop.run_folder import RunFolder, write_json
+from stroke_search.loop.study import distributions, make_sampler, open_storage, open_study
+from stroke_search.loop.targets import parse_target
+
+__all__ = ["SearchConfig", "SearchResult", "parse_target", "run_search", "warm_start_params"]
+
+
+@dataclass
+class SearchResult:
+    """What a search produced."""
+
+    study: optuna.Study
+    winner: StrokeTable | None
+    top: list[StrokeTable]
+    top_results: list[RolloutResult]
+    top_params: list[StrokeParams]
+    seconds: float
+    """Wall time of the trials (s)."""
+    eval_seconds: float
+    """Wall time of the final measurement (s)."""
+    interrupted: bool = False
+    stats: dict[str, float] = field(default_factory=dict)
+    engine: RolloutEngine = field(default_factory=RolloutEngine)
+    """The engine the trials ran in (from the search's rest pose)."""
+    play_engine: RolloutEngine = field(default_factory=RolloutEngine)
+    """The engine the top candidates were measured in (from PLAY_REST)."""
+    unplayable: int = 0
+    """Top candidates left out because no rollout of theirs reached the goal or scored."""
+
+
+def warm_start_params(table: StrokeTable) -> dict[str, float]:
+    """The search parameters a table's stroke was found with, to start another search from."""
+    params = table.provenance.get("params")
+    if not isinstance(params, dict) or set(params) != set(distributions()):
+        raise BatterError(f"stroke table {table.name!r} records no search parameters to start from")
+    return {k: float(v) for k, v in params.items()}
+
+
+def params_of(trial: optuna.trial.FrozenTrial | optuna.Trial) -> StrokeParams:
+    p = dict(trial.params)
+    p["frames"] = int(p["frames"])
+    return StrokeParams(**p)
+
+
+def run_search(
+    cfg: SearchConfig,
+    progress: Callable[[int, int, float], None] | None = None,
+    engine: RolloutEngine | None = None,
+    weights: CostWeights | None = None,
+) -> SearchResult:
+    """Run (or continue) the study to ``cfg.trials`` trials, then measure its best strokes."""
+    preset = get_preset(cfg.noise)
+    storage = open_storage(cfg.storage, cfg.out)
+    sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
+    study = open_study(cfg.study_name, storage, sampler, cfg.resume, make_pruner(cfg.pruner))
+    rest = RESTS[cfg.rest]
+    engine = engine or RolloutEngine(rest=rest, ground=preset.has_ground)
+    builder = CandidateBuilder(rest)
+    perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
+    plan = stages(cfg.rollouts, cfg.pruner)
+    rollout_pruned = 0
+    dists = distributions()
+    if cfg.warm_start and not study.trials:
+        for params in cfg.warm_start:
+            study.enqueue_trial(dict(params), skip_if_exists=True)
+    ik_time, ik_solves, feasible = 0.0, 0, 0
+    t0 = time.perf_counter()
+    interrupted = False
+    pending: list[optuna.Trial] = []
+    failures = 0
+    stop = GentleStop()
+    budget = workers.BudgetReached(study, cfg.trials)
+    me = workers.this_worker()
+    try:
+        stop.install()
+        workers.reclaim_stale(study)
+        while not budget.reached and workers.counted(study) < cfg.trials:
+            if stop.requested:
+                raise KeyboardInterrupt  # at a safe point: nothing is being written
+            pending = []
+            batch: list[tuple[optuna.Trial, Candidate]] = []
+            room = cfg.trials - workers.used(study)
+            if room <= 0:
+                # The rest is in flight, in other workers or in stale trials: wait for them.
+                time.sleep(workers.WAIT_POLL)
+                workers.reclaim_stale(study)
+                continue
+            for _ in range(min(cfg.batch, room)):
+                trial = study.ask(dists)
+                pending.append(trial)
+                trial.set_user_attr(workers.WORKER, me)
+                if workers.over_budget(study, trial, cfg.trials):
+                    # Another worker asked at the same moment and the budget is full.
+                    trial.set_user_attr(workers.REASON, "over budget")
+                    study.tell(trial, state=TrialState.FAIL)
+                    pending.remove(trial)
+                    break
+                cand = builder.build(params_of(trial), f"trial{trial.number}", cfg.target_y)
+                ik_time += cand.ik_seconds
+                ik_solves += cand.ik_solves
+                if cand.spec is None:
+                    # An IK failure prunes the trial; it never stops the search.
+                    trial.set_user_attr(workers.REASON, cand.reason)
+                    frozen = study.tell(trial, state=TrialState.PRUNED)
+                    pending.remove(trial)
+                    budget.check(frozen)
+                else:
+                    batch.append((trial, cand))
+            if batch:
+                for trial, spec, r, stopped in _evaluate(
+                    engine, study, batch, perts, plan, cfg.target_y, weights
+                ):
+                    pending.remove(trial)
+                    if r.diverged.any():
+                        # Its figures mean nothing; it fails, and another trial replaces it.
+                        trial.set_user_attr(workers.REASON, "diverged")
+                        trial.set_user_attr("diverged_rollouts", int(r.diverged.sum()))
+                        study.tell(trial, state=TrialState.FAIL)
+                        failures += 1
+                        continue
+                    terms = stroke_cost(r, cfg.target_y, weights)
+                    trial.set_user_attr("terms", _finite(terms.as_dict()))
+                    trial.set_user_attr("rollouts", r.n)
+                    if stopped:
+                        trial.set_user_attr(workers.REASON, f"pruned after {r.n} rollouts")
+                        trial.set_user_attr("partial_cost", terms.total)
+                        budget.check(study.tell(trial, state=TrialState.PRUNED))
+                        rollout_pruned += 1
+                        continue
+                    trial.set_user_attr("waypoints", spec.waypoints)
+                    trial.set_user_attr("frames", spec.frames)
+                    budget.check(study.tell(trial, terms.total))
+                    feasible += 1
+            if failures > workers.MAX_FAILURES:
+                raise BatterError(
+                    f"{failures} trials diverged in simulation; the model or the noise preset "
+                    "is unstable (see the trials' 'diverged_rollouts')"
+                )
+            workers.reclaim_stale(study)
+            if progress is not None:
+                progress(workers.counted(study), cfg.trials, _best(study))
+    except KeyboardInterrupt:
+        interrupted = True
+        for trial in pending:
+            trial.set_user_attr(workers.REASON, "interrupted")
+            study.tell(trial, state=TrialState.FAIL)
+    finally:
+        stop.restore()
+    seconds = time.perf_counter() - t0
+    stats = {
+        "ik_seconds_per_solve": ik_time / max(ik_solves, 1),
+        "ik_solves": float(ik_solves),
+        "feasible_trials": float(feasible),
+        "rollout_pruned_trials": float(rollout_pruned),
+        "physics_steps": float(engine.steps),
+        "ball_only_steps": float(engine.ball_steps),
+    }
+    t1 = time.perf_counter()
+    # After a Ctrl-C the final measurement is kept short: what is done is kept, quickly.
+    play_engine = (
+        engine
+        if cfg.rest == PLAY_REST
+        else RolloutEngine(rest=RESTS[PLAY_REST], ground=preset.has_ground)
+    )
+    top, results, top_params, unplayable = _measure_top(
+        cfg, study, play_engine, weights, quick=interrupted
+    )
+    eval_seconds = time.perf_counter() - t1
+    winner = top[0] if top else None
+    return SearchResult(
+        study,
+        winner,
+        top,
+        results,
+        top_params,
+        seconds,
+        eval_seconds,
+        interrupted,
+        stats,
+        engine,
+        play_engine,
+        unplayable,
+    )
+
+
+def _evaluate(
+    engine: RolloutEngine,
+    study: optuna.Study,
+    batch: list[tuple[optuna.Trial, Candidate]],
+    perts: list[Perturbation],
+    plan: list[int],
+    target_y: float,
+    weights: CostWeights | None,
+) -> list[tuple[optuna.Trial, StrokeSpec, RolloutResult, bool]]:
+    """Roll a batch out stage by stage (``plan``: cumulative rollout counts); after every stage
+    but the last, report each trial's figures to the study's pruner, which may stop it. Each
+    entry: the trial, its stroke, the rollouts it ran, and whether the pruner stopped it."""
+    live = [(t, c.spec) for t, c in batch if c.spec is not None]
+    parts: dict[int, list[RolloutResult]] = {t.number: [] for t, _ in live}
+    out: list[tuple[optuna.Trial, StrokeSpec, RolloutResult, bool]] = []
+    lo = 0
+    for k, hi in enumerate(plan):
+        specs = [s for _, s in live]
+        results = engine.run(programs(specs), perts[lo:hi], [s.swing_start for s in specs])
+        last = k == len(plan) - 1
+        going = []
+        for (trial, spec), r in zip(live, results, strict=True):
+            parts[trial.number].append(r)
+            whole = RolloutResult.concat(parts[trial.number]) if k else r
+            if whole.diverged.any():
+                out.append((trial, spec, whole, False))
+                continue
+            report(trial, whole, lo, target_y, weights)
+            if last:
+                out.append((trial, spec, whole, False))
+            elif trial.should_prune():
+                out.append((trial, spec, whole, True))
+            else:
+                going.append((trial, spec))
+        live, lo = going, hi
+        if not live:
+            break
+    return out
+
+
+def report(
+    trial: optuna.Trial, r: RolloutResult, done: int, target_y: float, w: CostWeights | None
+) -> None:
+    """Tell the pruner what the rollouts from index ``done`` on add: each rollout's own cost at
+    the step of its index (Wilcoxon), or, for other pruners, the cost so far at the step of the
+    rollouts' count."""
+    if isinstance(trial.study.pruner, optuna.pruners.WilcoxonPruner):
+        for k, c in enumerate(rollout_costs(r, target_y, w)[done:], start=done):
+            trial.report(float(c), k)
+    elif not isinstance(trial.study.pruner, optuna.pruners.NopPruner):
+        trial.report(stroke_cost(r, target_y, w).total, r.n)
+
+
+def _best(study: optuna.Study) -> float:
+    done = [
+        t.value
+        for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+        if t.value is not None
+    ]
+    return min(done) if done else math.inf
+
+
+def _finite(d: dict[str, float]) -> dict[str, float | None]:
+    return {k: (v if math.isfinite(v) else None) for k, v in d.items()}
+
+
+def _measure_top(
+    cfg: SearchConfig,
+    study: optuna.Study,
+    engine: RolloutEngine,
+    weights: CostWeights | None,
+    quick: bool = False,
+) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams], int]:
+    """Measure the best trials again under fresh noise draws, from the pose the robot waits
+    in (``engine.rest``), and rank them by that: what is ranked is what will be played.
+    Candidates none of whose rollouts reached the goal line or scored are left out."""
+    done = sorted(
+        (t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None),
+        key=lambda t: t.value,  # type: ignore[arg-type, return-value]
+    )[: cfg.top_k]
+    if not done:
+        return [], [], [], 0
+    searched = [
+        StrokeSpec(
+            f"search_{cfg.target}_t{t.number}",
+            t.user_attrs["waypoints"],
+            {k: int(v) for k, v in t.user_attrs["frames"].items()},
+            "searched",
+            cfg.target_y,
+        )
+        for t in done
+    ]
+    specs = [
+        moved(s.table(crossings=(), success_rate=0.0, rollouts=0, noise=""), engine.rest)
+        for s in searched
+    ]
+    rollouts = cfg.rollouts if quick else max(cfg.eval_rollouts, cfg.rollouts)
+    provenance = {
+        "search": cfg.to_json(),
+        "study": cfg.study_name,
+        "measured_with_seed": cfg.seed + 1,
+        "measured_from": PLAY_REST,
+    }
+    tables, results = measure(engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance)
+    costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
+    order = np.argsort([c.total for c in costs], kind="stable")
+    order = np.array([i for i in order if not results[i].diverged.any()], dtype=int)
+    playable = [i for i in order if _playable(tables[i])]
+    ranked: list[StrokeTable] = []
+    for rank, i in enumerate(playable):
+        t = tables[i]
+        name = f"search_{cfg.target}" if rank == 0 else f"search_{cfg.target}_{rank + 1}"
+        extra = {"trial": done[i].number, "params": params_of(done[i]).as_dict()}
+        provenance = {**t.provenance, **extra}
+        ranked.append(
+            dataclasses.replace(t, name=name, cost=_clean(costs[i]), provenance=provenance)
+        )
+    return (
+        ranked,
+        [results[i] for i in playable],
+        [params_of(done[i]) for i in playable],
+        len(order) - len(playable),
+    )
+
+
+def _playable(t: StrokeTable) -> bool:
+    """A table the robot can aim with: its balls reach the goal line, and some score."""
+    goal = t.crossings[-1]
+    return t.success_rate > 0 and goal.reached > 0 and math.isfinite(goal.y)
+
+
+def _clean(terms: CostTerms) -> dict[str, float]:
+    return {k: v for k, v in terms.as_dict().items() if math.isfinite(v)}
+
+
+def write_outputs(
+    cfg: SearchConfig, result: SearchResult, verdict: dict[str, object] | None = None
+) -> list[Path]:
+    """The winner's table, the top candidates' tables and a summary, each written atomically."""
+    folder = RunFolder(cfg.out)
+    written = []
+    if result.winner is not None:
+        p = folder.strokes / f"{result.winner.name}.json"  # a stroke directory of its own
+        save(result.winner, p)
+        written.append(p)
+        for t in result.top[1:]:
+            q = folder.top / f"{t.name}.json"
+            save(t, q)
+            written.append(q)
+    summary = {
+        "config": cfg.to_json(),
+        "study": cfg.study_name,
+        "trials": len(result.study.trials),
+        "complete": sum(t.state == TrialState.COMPLETE for t in result.study.trials),
+        "pruned": sum(t.state == TrialState.PRUNED for t in result.study.trials),
+        "seconds": result.seconds,
+        "eval_seconds": result.eval_seconds,
+        "interrupted": result.interrupted,
+        "best_trial_cost": _best(result.study) if math.isfinite(_best(result.study)) else None,
+        "winner": result.winner.name if result.winner else None,
+        "winner_cost": result.winner.cost if result.winner else None,
+        "unplayable_top": result.unplayable,
+        "measured_from": PLAY_REST,
+        "stats": result.stats,
+        **({"verdict": verdict} if verdict is not None else {}),
+    }
+    write_json(folder.summary, summary)
+    written.append(folder.summary)
+    return written

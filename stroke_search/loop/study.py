@@ -1,0 +1,107 @@
+"""Optuna plumbing: samplers, storages and the search space, with one-line errors."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import optuna
+from optuna.distributions import FloatDistribution, IntDistribution
+
+from batter.base.errors import BatterError, choose
+from stroke_search.loop.candidates import FRAMES_RANGE, RANGES
+
+SAMPLERS = ("tpe", "cmaes", "random")
+JOURNAL_NAME = "study.journal"
+
+
+def distributions() -> dict[str, optuna.distributions.BaseDistribution]:
+    d: dict[str, optuna.distributions.BaseDistribution] = {
+        k: FloatDistribution(lo, hi) for k, (lo, hi) in RANGES.items()
+    }
+    d["frames"] = IntDistribution(*FRAMES_RANGE)
+    return d
+
+
+def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampler:
+    choose("sampler", name, SAMPLERS)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    if name == "cmaes":
+        try:
+            import cmaes  # noqa: F401
+        except ImportError:
+            raise BatterError(
+                "sampler cmaes needs the 'cmaes' package: pip install cmaes"
+            ) from None
+        return optuna.samplers.CmaEsSampler(
+            seed=seed, n_startup_trials=min(20, max(trials // 10, 1))
+        )
+    return optuna.samplers.TPESampler(
+        seed=seed,
+        multivariate=True,
+        n_startup_trials=min(30, max(trials // 5, 4)),
+        constant_liar=True,
+    )
+
+
+def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
+    """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
+    if url is None:
+        from optuna.storages.journal import JournalFileBackend
+
+        from stroke_search.loop.workers import repair_journal
+
+        path = run_dir / JOURNAL_NAME
+        try:
+            run_dir.mkdir(parents=True, exist_ok=True)
+            repair_journal(path)  # a worker killed mid-append leaves a torn last line
+            backend = JournalFileBackend(str(path))
+            return optuna.storages.JournalStorage(backend)
+        except OSError as e:
+            raise BatterError(f"cannot open journal {path}: {e.strerror or e}") from None
+        except ValueError as e:  # optuna's "Invalid log format": not a journal
+            raise BatterError(f"journal {path} is not a readable study journal: {e}") from None
+    if not url.startswith(("sqlite:", "postgresql", "mysql")):
+        raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
+    if url.startswith("postgresql"):
+        try:
+            import psycopg  # noqa: F401  (SQLAlchemy's default driver for postgresql://)
+        except ImportError:
+            raise BatterError(
+                "a PostgreSQL storage needs the psycopg driver: pip install -e '.[postgres]'"
+            ) from None
+    last: Exception | None = None
+    for attempt in range(3):
+        try:
+            return optuna.storages.RDBStorage(url, heartbeat_interval=None)
+        except Exception as e:  # sqlalchemy raises many kinds; all mean the same to a user
+            last = e
+            # Workers started together race to create the schema; the loser finds it made.
+            if "UNIQUE constraint" not in str(e) and "already exists" not in str(e):
+                break
+            time.sleep(0.2 * (attempt + 1))
+    first = str(last).strip().splitlines()[0] if last and str(last).strip() else type(last).__name__
+    raise BatterError(f"cannot open storage {url}: {first}")
+
+
+def open_study(
+    name: str,
+    storage: optuna.storages.BaseStorage,
+    sampler: optuna.samplers.BaseSampler,
+    resume: bool,
+    pruner: optuna.pruners.BasePruner | None = None,
+) -> optuna.Study:
+    try:
+        return optuna.create_study(
+            study_name=name,
+            storage=storage,
+            sampler=sampler,
+            pruner=pruner or optuna.pruners.NopPruner(),
+            direction="minimize",
+            load_if_exists=resume,
+        )
+    except optuna.exceptions.DuplicatedStudyError:
+        raise BatterError(
+            f"study {name!r} already exists in this storage; pass --resume to continue it"
+        ) from None

@@ -1,0 +1,49 @@
+"""Search targets: where on the goal line a stroke should send the ball."""
+
+from __future__ import annotations
+
+import math
+
+from batter.base.errors import BatterError
+
+TARGETS = {"left": 0.6, "center": 0.0, "right": -0.6}
+"""Named targets: goal-line y (m). Left is +y (the robot's left looking at the goal); the
+scoring box spans |y| < 1 and a ball touches a post beyond about 0.97."""
+MAX_TARGET = 0.9
+"""Largest |y| a target may ask for (m)."""
+SET_TARGETS = ("left", "center", "right", "0.8", "0.35", "-0.35", "-0.8")
+"""The shipped set's targets: the three named ones, and four more that open more holes
+between and beside the goalies."""
+
+
+def parse_target(text: str) -> tuple[str, float]:
+    """``left``, ``center``, ``right``, or a y in metres inside the goal: (name, y).
+
+    A numeric target's name keeps two decimals where they say it exactly (``y+0.35``) and
+    every digit otherwise (``y+0.351``), so two targets never share a name."""
+    if text in TARGETS:
+        return text, TARGETS[text]
+    try:
+        y = float(text)
+    except ValueError:
+        raise BatterError(
+            f"unknown target {text!r}; choose left, center, right or a y in metres"
+        ) from None
+    if not math.isfinite(y) or abs(y) > MAX_TARGET:
+        raise BatterError(f"target y {text} m is outside the goal; use |y| <= {MAX_TARGET}")
+    y = y + 0.0  # -0.0 is 0.0
+    short = f"{y:+.2f}"
+    return f"y{short if float(short) == y else f'{y:+}'}", y
+
+
+def parse_targets(text: str) -> list[tuple[str, float]]:
+    """A comma-separated list of targets, each once."""
+    items = [s.strip() for s in text.split(",")]
+    if not items or any(not s for s in items):
+        raise BatterError(f"--targets {text!r} must be a comma-separated list of targets")
+    out = [parse_target(s) for s in items]
+    names = [n for n, _ in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise BatterError(f"--targets names {', '.join(dup)} more than once")
+    return out

@@ -1,0 +1,161 @@
+"""Many workers on one study, and workers that die: the trial budget and stale trials.
+
+Every trial records the worker that asked for it (host and process id). A trial left RUNNING
+by a worker that is gone is *stale*: its process no longer exists on this host, or it has run
+for longer than ``STALE_AFTER`` (a worker elsewhere that stopped answering), or it names no
+worker ``OWNERLESS_AFTER`` after it started (its worker died between asking and naming itself).
+Stale trials are marked failed with the reason ``worker lost``, and they do not count. A worker
+with nothing left to ask while trials are still in flight waits for them, so that any of them
+that turn out stale are run again and every worker ends with the whole study done.
+
+The budget: a study of ``trials`` ends with exactly that many COMPLETE or PRUNED trials
+(Optuna's ``MaxTrialsCallback`` over those states). Before asking, a worker counts those plus
+the trials still running anywhere; after asking, a trial whose number comes after a full
+budget (another worker asked at the same moment) is told failed as ``over budget`` at once.
+Failed trials never count: one that failed because its simulation diverged is replaced by
+another, up to ``MAX_FAILURES`` times per worker.
+
+Journal files: a worker killed in the middle of appending can leave a last line without its
+newline, which would corrupt the next append. ``repair_journal`` cuts it off, under the
+journal's own lock, before a worker opens the file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import os
+import socket
+from pathlib import Path
+
+import optuna
+from optuna.storages.journal import JournalFileSymlinkLock
+from optuna.trial import TrialState
+
+from batter.base.errors import BatterError
+
+COUNTED = (TrialState.COMPLETE, TrialState.PRUNED)
+"""States of a finished trial that uses up the budget."""
+IN_FLIGHT = (TrialState.RUNNING, TrialState.WAITING)
+STALE_AFTER = 300.0
+"""A trial running longer than this is taken as lost (s); a batch takes seconds."""
+OWNERLESS_AFTER = 10.0
+"""A running trial that names no worker this long after it started is lost (s): a worker
+names itself right after asking, so only one killed in between leaves such a trial."""
+WAIT_POLL = 1.0
+"""How often a worker with nothing left to ask looks at the trials in flight (s)."""
+MAX_FAILURES = 50
+"""Diverged trials one worker replaces before it gives up on the study (trials)."""
+WORKER = "worker"
+REASON = "reason"
+
+
+def this_worker() -> dict[str, object]:
+    return {"host": socket.gethostname(), "pid": os.getpid()}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def is_stale(trial: optuna.trial.FrozenTrial, now: datetime.datetime | None = None) -> bool:
+    """Whether a RUNNING trial's worker is gone."""
+    if trial.state != TrialState.RUNNING:
+        return False
+    me = this_worker()
+    owner = trial.user_attrs.get(WORKER)
+    if isinstance(owner, dict) and owner.get("host") == me["host"]:
+        pid = owner.get("pid")
+        if pid == me["pid"]:
+            return False
+        if isinstance(pid, int) and not _alive(pid):
+            return True
+    start = trial.datetime_start
+    if start is None:
+        return False
+    age = ((now or datetime.datetime.now()) - start).total_seconds()
+    return age > (STALE_AFTER if isinstance(owner, dict) else OWNERLESS_AFTER)
+
+
+def reclaim_stale(study: optuna.Study) -> int:
+    """Mark the study's stale trials failed (``worker lost``); how many were."""
+    storage = study._storage
+    n = 0
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if not is_stale(t):
+            continue
+        # Another worker may reclaim the same trial at the same moment; one of them wins.
+        with contextlib.suppress(Exception):
+            storage.set_trial_user_attr(t._trial_id, REASON, "worker lost")
+            storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+            n += 1
+    return n
+
+
+def used(study: optuna.Study) -> int:
+    """Trials that count against the budget or soon may: finished ones and those in flight."""
+    return len(study.get_trials(deepcopy=False, states=COUNTED + IN_FLIGHT))
+
+
+def counted(study: optuna.Study) -> int:
+    """Finished trials that count against the budget."""
+    return len(study.get_trials(deepcopy=False, states=COUNTED))
+
+
+def over_budget(study: optuna.Study, trial: optuna.Trial, budget: int) -> bool:
+    """Whether ``trial``, just asked, is beyond the budget: ``budget`` trials that count, or
+    may, were asked before it."""
+    before = [
+        t
+        for t in study.get_trials(deepcopy=False, states=COUNTED + IN_FLIGHT)
+        if t.number < trial.number
+    ]
+    return len(before) >= budget
+
+
+class BudgetReached:
+    """Adapts Optuna's ``MaxTrialsCallback`` to an ask-and-tell loop: its ``study.stop()``
+    becomes a flag the loop reads."""
+
+    def __init__(self, study: optuna.Study, budget: int) -> None:
+        self._study = study
+        self._callback = optuna.study.MaxTrialsCallback(budget, states=COUNTED)
+        self.reached = False
+
+    def get_trials(self, *args: object, **kwargs: object) -> list[optuna.trial.FrozenTrial]:
+        return self._study.get_trials(*args, **kwargs)  # type: ignore[arg-type]
+
+    def stop(self) -> None:
+        self.reached = True
+
+    def check(self, trial: optuna.trial.FrozenTrial) -> bool:
+        self._callback(self, trial)  # type: ignore[arg-type]
+        return self.reached
+
+
+def repair_journal(path: Path) -> bool:
+    """Cut a torn last line off a journal file, under its lock; whether one was cut."""
+    if not path.exists() or path.stat().st_size == 0:
+        return False
+    lock = JournalFileSymlinkLock(str(path))
+    if not lock.acquire():
+        raise BatterError(f"cannot lock journal {path}")
+    try:
+        with open(path, "rb+") as f:
+            f.seek(-1, os.SEEK_END)
+            if f.read(1) == b"\n":
+                return False
+            f.seek(0)
+            data = f.read()
+            f.truncate(data.rfind(b"\n") + 1)
+            f.flush()
+            os.fsync(f.fileno())
+        return True
+    finally:
+        lock.release()

@@ -1,0 +1,229 @@
+"""A stroke set's report: its strokes against the shipped and the hand-tuned sets.
+
+Every stroke of every set is rolled out under the same noise draws, each set from its own
+rest pose, so the comparison is fair. Built by ``batter-search --set`` (or ``--targets``) into
+``<out>/report/``; the verdict of each target's search is read from its run folder.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from batter.base.atomic import write_json
+from batter.base.htmlpage import write_page
+from batter.strokes.table import StrokeTable, load_dir
+from stroke_search.engine.measure import StrokeSpec, measure
+from stroke_search.engine.noise import get_preset
+from stroke_search.engine.rollout import RolloutEngine, RolloutResult
+from stroke_search.loop.baselines import shipped_dir
+from stroke_search.loop.hand import HAND_DIR
+from stroke_search.loop.verdict import standing
+from stroke_search.reports.figures import draw_fan, fan_data
+from stroke_search.reports.search_report import crossing_data, draw_crossings
+
+REPORT_ROLLOUTS = 64
+REPORT_SEED = 7
+"""The draws every set is measured under (the shipped report's)."""
+
+
+@dataclass(frozen=True)
+class SetRow:
+    """One stroke of one set, measured under the report's draws."""
+
+    set_name: str
+    stroke: str
+    target_y: float | None
+    """The goal-line y it was searched for (m), or None for a hand-tuned stroke."""
+    goal_y: float
+    """Mean goal-line y (m)."""
+    goal_std: float
+    """Spread of the goal-line y (m)."""
+    success: float
+    """Fraction of rollouts that scored (1)."""
+    speed: float
+    """Mean ball speed at the first goalie line (m/s)."""
+    setup: float
+    """Time from the decision to the swing (s)."""
+    cost: float | None
+    """Cost against its own target (1), or None without one."""
+
+
+def measure_sets(
+    sets: list[tuple[str, list[StrokeTable]]], noise: str, rollouts: int, seed: int
+) -> list[tuple[str, list[StrokeTable], list[RolloutResult]]]:
+    out = []
+    for name, tables in sets:
+        rest = tables[0].pose("postrecovery")
+        specs = [StrokeSpec(t.name, t.waypoints, t.frames, t.kind, t.target_y) for t in tables]
+        engine = RolloutEngine(rest=rest, ground=get_preset(noise).has_ground)
+        out.append((name, tables, measure(engine, specs, noise, rollouts, seed)[1]))
+    return out
+
+
+def set_rows(measured: list[tuple[str, list[StrokeTable], list[RolloutResult]]]) -> list[SetRow]:
+    rows = []
+    for set_name, tables, results in measured:
+        for t, r in zip(tables, results, strict=True):
+            s = standing(t.name, r, t.target_y if t.target_y is not None else 0.0)
+            rows.append(
+                SetRow(
+                    set_name,
+                    t.name,
+                    t.target_y,
+                    s.goal_y,
+                    s.goal_std,
+                    s.success,
+                    float(np.nanmean(r.speed)) if np.isfinite(r.speed).any() else 0.0,
+                    t.setup_time,
+                    s.cost if t.target_y is not None else None,
+                )
+            )
+    return rows
+
+
+def _f(v: float | None, fmt: str) -> str:
+    return "–" if v is None or not math.isfinite(v) else format(v, fmt)
+
+
+def rows_html(rows: list[SetRow]) -> str:
+    head = "".join(
+        f"<th>{h}</th>"
+        for h in (
+            "set",
+            "stroke",
+            "target y (m)",
+            "goal y (m)",
+            "σ goal y (m)",
+            "success",
+            "speed (m/s)",
+            "setup (s)",
+            "cost",
+        )
+    )
+    body = "".join(
+        f"<tr><td>{html.escape(r.set_name)}</td><td>{html.escape(r.stroke)}</td>"
+        f"<td>{_f(r.target_y, '+.2f')}</td><td>{_f(r.goal_y, '+.3f')}</td>"
+        f"<td>{_f(r.goal_std, '.3f')}</td><td>{r.success:.2f}</td><td>{r.speed:.2f}</td>"
+        f"<td>{r.setup:.2f}</td><td>{_f(r.cost, '.3f')}</td></tr>"
+        for r in rows
+    )
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _verdicts(root: Path, names: list[str]) -> str:
+    parts = []
+    for stroke in names:
+        target = stroke.removeprefix("search_")
+        summary = root / target / "summary.json"
+        try:
+            v = json.loads(summary.read_text()).get("verdict")
+        except (OSError, ValueError):
+            v = None
+        if not isinstance(v, dict):
+            continue
+        ok = "good enough to play" if v.get("playable") else "<b>NOT good enough to play</b>"
+        items = "".join(
+            f"<li>{html.escape(str(p))}</li>" for p in [*v.get("problems", []), *v.get("notes", [])]
+        )
+        link = f"../{html.escape(target)}/report/index.html"
+        parts.append(f"<li><a href='{link}'>{html.escape(stroke)}</a>: {ok}<ul>{items}</ul></li>")
+    return f"<h2>Verdicts</h2><ul>{''.join(parts)}</ul>" if parts else ""
+
+
+def build_comparison(
+    out: Path,
+    sets: list[tuple[str, Path]],
+    noise: str,
+    title: str,
+    intro: str,
+    verdicts: str = "",
+    footer: str = "",
+) -> Path:
+    """Write ``out/index.html``: every stroke of every set under the same draws, a fan of each
+    set from above, the first set's crossing histograms, and a table of them all."""
+    loaded = [(name, load_dir(d)) for name, d in sets]
+    measured = measure_sets(loaded, noise, REPORT_ROLLOUTS, REPORT_SEED)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = []
+    for k, (name, tables, results) in enumerate(measured):
+        p = out / f"set{k}.png"
+        draw_fan(fan_data([t.name for t in tables], results, 16), p, f"{name}, seen from above")
+        figs.append(f"<img src='{p.name}' alt='{html.escape(name)}'>")
+    draw_crossings(
+        crossing_data([t.name for t in measured[0][1]], measured[0][2]), out / "crossings.png"
+    )
+    rows = set_rows(measured)
+    write_json(
+        out / "summary.json",
+        {
+            "noise": noise,
+            "rollouts": REPORT_ROLLOUTS,
+            "seed": REPORT_SEED,
+            "sets": [[name, str(d)] for name, d in sets],
+            "strokes": [_finite(asdict(r)) for r in rows],
+        },
+    )
+    body = (
+        f"<p>{intro} {REPORT_ROLLOUTS} rollouts each under noise <b>{html.escape(noise)}</b>, "
+        "the same draws for all, each set from its own rest pose. Costs are against each "
+        "stroke's own target.</p>"
+        + verdicts
+        + "<h2>Every stroke</h2>"
+        + rows_html(rows)
+        + "<h2>Ball paths</h2>"
+        + "".join(figs)
+        + f"<h2>{html.escape(sets[0][0])}: crossing y at each line</h2>"
+        "<img src='crossings.png' alt='crossings'>" + footer
+    )
+    page = out / "index.html"
+    write_page(page, title, body)
+    return page
+
+
+def _finite(d: dict[str, object]) -> dict[str, object]:
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+def build_set_report(root: Path, strokes: Path, noise: str) -> Path:
+    """Write ``root/report/index.html``: the set in ``strokes`` against the shipped set for
+    ``noise`` and the hand-tuned set, and each target's verdict."""
+    own = load_dir(strokes)
+    q = html.escape(str(strokes))
+    return build_comparison(
+        root / "report",
+        [("this set", strokes), ("shipped", Path(shipped_dir(noise))), ("hand-tuned", HAND_DIR)],
+        noise,
+        f"Stroke set: {root.name}",
+        f"{len(own)} strokes of this set against the shipped set "
+        f"({html.escape(shipped_dir(noise))}) and the report's hand-tuned strokes,",
+        _verdicts(root, [t.name for t in own]),
+        f"<p>Play it: <code>batter-play --level hard --strokes {q}</code>; over many games: "
+        f"<code>batter-play --level hard --seeds 0:20 --strokes {q}</code>.</p>",
+    )
+
+
+def rebuild_set_report(root: Path) -> Path:
+    """``batter-report`` on a set's folder."""
+    try:
+        noise = json.loads(next(iter(sorted(root.glob("*/config.json")))).read_text())["noise"]
+    except (StopIteration, OSError, ValueError, KeyError, TypeError):
+        noise = "default"
+    return build_set_report(root, root / "strokes", str(noise))
+
+
+def build_shipped_report(out: Path, noise: str = "default") -> Path:
+    """The shipped strokes against the report's hand-tuned ones (``batter-report --shipped``)."""
+    shipped = Path(shipped_dir(noise))
+    return build_comparison(
+        out,
+        [("shipped", shipped), ("hand-tuned", HAND_DIR)],
+        noise,
+        "Shipped strokes",
+        f"The shipped strokes ({len(load_dir(shipped))}) and the report's hand-tuned ones,",
+    )
