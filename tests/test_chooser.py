@@ -5,9 +5,13 @@ import pytest
 from helpers import flat, table
 
 from batter.robot.chooser import Chooser
+from batter.robot.fsm import RobotConfig
 from batter.world.goalies import GoalieMotion
 from batter.world.levels import get_level
 from batter.world.model import CONTROL_DT
+
+_cfg = RobotConfig()
+OURS = {"chase_anchor": "corner", "threshold": _cfg.threshold, "sigma_k": _cfg.sigma_k}
 
 
 def still(corners):
@@ -17,7 +21,7 @@ def still(corners):
 
 def test_picks_the_open_path():
     strokes = [flat(-0.6), flat(0.0), flat(0.6)]
-    c = Chooser(strokes, chase_speed=0.0)
+    c = Chooser(strokes, 0.0, **OURS)
     # Boxes cover [c, c + 0.5]: all three goalies sit over y in [-0.85, -0.35] and [0.35, 0.85].
     shot = c.choose(0.0, still([-0.85, 0.35, -0.85]), np.zeros(3))
     assert shot is not None and shot.stroke == "y+0.0"
@@ -27,7 +31,7 @@ def test_picks_the_open_path():
 
 def test_refuses_when_every_path_is_blocked():
     strokes = [flat(-0.6), flat(0.0), flat(0.6)]
-    c = Chooser(strokes, chase_speed=0.0)
+    c = Chooser(strokes, 0.0, **OURS)
     assert c.choose(0.0, still([-0.8, -0.25, 0.4]), np.zeros(3)) is None
     shots = c.evaluate(0.0, still([-0.8, -0.25, 0.4]), np.zeros(3))
     assert all(s.clearance < 0 for s in shots)
@@ -36,14 +40,14 @@ def test_refuses_when_every_path_is_blocked():
 def test_spread_counts_against_a_path():
     tight = table("tight", [0.0] * 4, y_std=0.01)
     loose = table("loose", [0.0] * 4, y_std=0.1)
-    c = Chooser([tight, loose], chase_speed=0.0, sigma_k=2.0)
+    c = Chooser([tight, loose], 0.0, **{**OURS, "sigma_k": 2.0})
     shots = {s.stroke: s for s in c.evaluate(0.0, still([0.3, 0.3, 0.3]), np.zeros(3))}
     assert shots["tight"].clearance - shots["loose"].clearance == pytest.approx(0.18)
 
 
 def test_moving_goalie_is_predicted_at_the_crossing_time():
     s = table("c", [0.0] * 4, t0=1.0)
-    c = Chooser([s], chase_speed=0.0, threshold=0.0)
+    c = Chooser([s], 0.0, **{**OURS, "threshold": 0.0})
     # Goalie 1 sweeps through the path: at t = 1.0 its box covers y = 0.
 
     def sweep(i, times):
@@ -56,8 +60,8 @@ def test_moving_goalie_is_predicted_at_the_crossing_time():
 def test_chase_closes_a_gap_the_sine_alone_would_leave():
     s = table("c", [0.0] * 4, t0=1.0, speed=3.0)
     corners = [0.15, 5.0, 5.0]  # goalie 1's -y edge 0.15 m from the path's centre
-    no_chase = Chooser([s], chase_speed=0.0).evaluate(0.0, still(corners), np.zeros(3))[0]
-    chase = Chooser([s], chase_speed=0.5).evaluate(0.0, still(corners), np.zeros(3))[0]
+    no_chase = Chooser([s], 0.0, **OURS).evaluate(0.0, still(corners), np.zeros(3))[0]
+    chase = Chooser([s], 0.5, **OURS).evaluate(0.0, still(corners), np.zeros(3))[0]
     assert no_chase.per_goalie[0] > 0
     assert chase.per_goalie[0] < 0  # 1.5 m at 3 m/s is 0.5 s of chase at 0.5 m/s: 0.25 m
 
@@ -68,7 +72,7 @@ def test_chase_model_matches_the_world_rule():
     g = GoalieMotion(level, np.random.default_rng(4))
     speed, t0, line = 3.0, 1.2, 0.1
     s = table("c", [line] * 4, t0=t0, speed=speed)
-    c = Chooser([s], chase_speed=level.chase_speed)
+    c = Chooser([s], level.chase_speed, **OURS)
 
     def sine(i, times):
         return np.array([g.sine_y(t)[i] for t in times])

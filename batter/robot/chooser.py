@@ -63,10 +63,11 @@ class Chooser:
         self,
         strokes: Sequence[StrokeTable],
         chase_speed: float,
-        chase_anchor: str = "corner",
-        threshold: float = 0.05,
-        sigma_k: float = 2.0,
+        chase_anchor: str,
+        threshold: float,
+        sigma_k: float,
     ) -> None:
+        """``threshold`` (m) and ``sigma_k`` (1) are the robot's to set (``RobotConfig``)."""
         usable = [t for t in strokes if playable(t)]
         if not usable:
             names = ", ".join(t.name for t in strokes) or "none"

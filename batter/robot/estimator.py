@@ -35,13 +35,12 @@ from batter.world.camera import (
     Blob,
 )
 from batter.world.goalies import HALF_WIDTH
-from batter.world.model import BALL_START, GOALIE_X
+from batter.world.model import BALL_REST_Z, BALL_START, GOALIE_X
 
 TRUNCATION_BIAS = 0.5
 """Mean shift of a blob centre caused by truncating noisy edges (px)."""
 CALIBRATION_TRIM = 0.2
 """Fraction of calibration residuals cut from each end before averaging (1)."""
-BALL_REST_Z = 0.0775
 """Height of a resting ball's centre: radius plus the ball's contact margin (m)."""
 
 

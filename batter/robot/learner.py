@@ -26,10 +26,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from batter.robot.estimator import BALL_REST_Z
 from batter.strokes.table import StrokeTable
 from batter.world.camera import CAMERA_POS, FOCAL
-from batter.world.model import GOALIE_X
+from batter.world.model import BALL_REST_Z, GOALIE_X
 
 SHOT_SCATTER = 0.03
 """Shot-to-shot scatter of a stroke's crossing in one game, camera error included (m)."""

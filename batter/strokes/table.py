@@ -29,14 +29,13 @@ from batter.base.atomic import write_text
 from batter.base.errors import BatterError
 from batter.strokes.motion import Segment
 from batter.world import tx90l
-from batter.world.model import CONTROL_DT, SCORING_BOX
+from batter.world.model import CONTROL_DT, LINES_X, SCORING_BOX
 
 SCHEMA_VERSION = 1
 DEFAULT_DIR = Path(str(files("batter.strokes.shipped")))
 """The shipped stroke tables (package data; the top-level ``strokes/`` of a checkout)."""
 HOLD_FRAMES = 5
 """Control steps the arm holds its prestroke pose before swinging, to settle (0.1 s)."""
-LINES_X = (2.0, 2.5, 3.0, 3.25)
 """The goalie lines and the goal line (m) whose crossings a table records."""
 WAYPOINTS = ("prestroke", "poststroke", "prerecovery", "postrecovery")
 FRAME_KEYS = ("pre_stroke", "stroke", "pre_recover", "recover")

@@ -28,6 +28,10 @@ import numpy as np
 ODE_CONE_FACTOR = 0.707
 
 
+BALL_MARGIN = 0.0025
+"""Collision margin of the ball (m): the original gives rigid objects 2.5 mm."""
+
+
 @dataclass(frozen=True)
 class Surface:
     """One surface of the original simulator."""
@@ -65,7 +69,7 @@ class ContactParams:
     """Ball against a goalie."""
     rolling: float = 0.0
     """Rolling resistance (m): resisting torque per unit normal force. 0 as in the original."""
-    ball_margin: float = 0.0025
+    ball_margin: float = BALL_MARGIN
     """Collision margin of the ball (m); the original gives rigid objects 2.5 mm."""
     robot_margin: float = 0.0025
     """Collision margin of robot links (m); the environment carries none."""

@@ -32,6 +32,7 @@ from batter.world.model import (
     PHYSICS_DT,
     SceneIndex,
     compile_spec,
+    n_substeps,
     scene_spec,
     servo_ctrl,
 )
@@ -120,7 +121,7 @@ class Game:
         self._on_pad = True  # gravity is level until the ball leaves its pad
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex(self.model)
-        self.n_substeps = round(CONTROL_DT / physics_dt)
+        self.n_substeps = n_substeps(physics_dt)
         self.rng = np.random.default_rng(seed)
         self.goalies = GoalieMotion(level, self.rng)
         self.referee = Referee(level)

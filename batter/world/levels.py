@@ -37,46 +37,61 @@ class Level:
 LEVEL_NAMES = ("easy", "medium", "hard")
 RULES = ("final", "report")
 
-_BASE = {
-    "easy": dict(amplitude=1.2, periods=(7.0, 9.0, 11.0), time_limit=60.0, chase_speed=0.3),
-    "medium": dict(amplitude=0.9, periods=(6.0, 8.0, 10.0), time_limit=50.0, chase_speed=0.4),
-    "hard": dict(amplitude=0.75, periods=(5.0, 6.5, 8.0), time_limit=40.0, chase_speed=0.5),
-}
+FINAL_SPEED_SLACK = 1.1
+"""Under the final rules a joint may move this much faster than its limit before a penalty (1)."""
+FINAL_JOINT_SLACK = 0.001
+"""...and this much (relative) past its position limits (1)."""
 
-# The year the report was scored under: phase just i, no shift, no chase, a milder hard,
-# and limits without slack.
-_REPORT_HARD = dict(amplitude=0.6, periods=(6.5, 8.0, 9.5))
+# Per level and rule set: amplitude (m), periods (s), time limit (s), chase speed cap (m/s),
+# and whether the middle goalie shifts. The report was scored under milder rules: phases just
+# i, no shift, no chase, a milder hard, and limits without slack.
+_TABLE: dict[tuple[str, str], dict[str, object]] = {
+    ("easy", "final"): dict(
+        amplitude=1.2,
+        periods=(7.0, 9.0, 11.0),
+        time_limit=60.0,
+        chase_speed=0.3,
+        middle_shift=False,
+    ),
+    ("medium", "final"): dict(
+        amplitude=0.9,
+        periods=(6.0, 8.0, 10.0),
+        time_limit=50.0,
+        chase_speed=0.4,
+        middle_shift=False,
+    ),
+    ("hard", "final"): dict(
+        amplitude=0.75, periods=(5.0, 6.5, 8.0), time_limit=40.0, chase_speed=0.5, middle_shift=True
+    ),
+    ("easy", "report"): dict(
+        amplitude=1.2,
+        periods=(7.0, 9.0, 11.0),
+        time_limit=60.0,
+        chase_speed=0.0,
+        middle_shift=False,
+    ),
+    ("medium", "report"): dict(
+        amplitude=0.9,
+        periods=(6.0, 8.0, 10.0),
+        time_limit=50.0,
+        chase_speed=0.0,
+        middle_shift=False,
+    ),
+    ("hard", "report"): dict(
+        amplitude=0.6, periods=(6.5, 8.0, 9.5), time_limit=40.0, chase_speed=0.0, middle_shift=False
+    ),
+}
+_RULES: dict[str, dict[str, object]] = {
+    "final": dict(random_phase=True, joint_slack=FINAL_JOINT_SLACK, speed_slack=FINAL_SPEED_SLACK),
+    "report": dict(random_phase=False, joint_slack=0.0, speed_slack=1.0),
+}
 
 
 def _build() -> dict[tuple[str, str], Level]:
-    table: dict[tuple[str, str], Level] = {}
-    for name, base in _BASE.items():
-        table[(name, "final")] = Level(
-            name=name,
-            rules="final",
-            amplitude=float(base["amplitude"]),  # type: ignore[arg-type]
-            periods=base["periods"],  # type: ignore[arg-type]
-            time_limit=float(base["time_limit"]),  # type: ignore[arg-type]
-            random_phase=True,
-            middle_shift=name == "hard",
-            chase_speed=float(base["chase_speed"]),  # type: ignore[arg-type]
-            joint_slack=0.001,
-            speed_slack=1.1,
-        )
-        report = dict(base, **(_REPORT_HARD if name == "hard" else {}))
-        table[(name, "report")] = Level(
-            name=name,
-            rules="report",
-            amplitude=float(report["amplitude"]),  # type: ignore[arg-type]
-            periods=report["periods"],  # type: ignore[arg-type]
-            time_limit=float(report["time_limit"]),  # type: ignore[arg-type]
-            random_phase=False,
-            middle_shift=False,
-            chase_speed=0.0,
-            joint_slack=0.0,
-            speed_slack=1.0,
-        )
-    return table
+    return {
+        (name, rules): Level(name=name, rules=rules, **row, **_RULES[rules])  # type: ignore[arg-type]
+        for (name, rules), row in _TABLE.items()
+    }
 
 
 LEVELS = _build()

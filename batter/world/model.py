@@ -11,7 +11,7 @@ import numpy as np
 
 from batter.base.errors import BatterError
 from batter.world import tx90l
-from batter.world.contacts import ContactParams, apply_contacts
+from batter.world.contacts import BALL_MARGIN, ContactParams, apply_contacts
 
 WORLD_DIR = Path(__file__).resolve().parent
 SCENE_XML = WORLD_DIR / "scene.xml"
@@ -36,6 +36,10 @@ GOALIE_SIZE = (0.05, 0.5, 0.4)
 """Goalie box size x, y, z (m)."""
 GOAL_LINE_X = 3.25
 """Front face of the goal posts (m)."""
+LINES_X = (*GOALIE_X, GOAL_LINE_X)
+"""The goalie lines and the goal line (m): where a stroke table records its ball's crossings."""
+BALL_REST_Z = BALL_RADIUS + BALL_MARGIN
+"""Height of a resting ball's centre (m): one radius plus the margin its contact keeps."""
 SCORING_BOX = ((3.25, 3.75), (-1.0, 1.0), (0.0, 1.0))
 """Scoring box bounds in x, y, z (m)."""
 FLOOR_HALF = (4.0, 2.0)
@@ -57,6 +61,11 @@ def scene_spec() -> mujoco.MjSpec:
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
         joint.actfrcrange = [-tx90l.MAX_TORQUE[j], tx90l.MAX_TORQUE[j]]
     return spec
+
+
+def n_substeps(physics_dt: float) -> int:
+    """Physics steps per control step."""
+    return round(CONTROL_DT / physics_dt)
 
 
 def compile_spec(

@@ -35,23 +35,24 @@ from batter.world import terrain as ground
 from batter.world import tx90l
 from batter.world.contacts import ContactParams, apply_contacts
 from batter.world.interface import Setpoint
+from batter.world.levels import FINAL_SPEED_SLACK
 from batter.world.model import (
     BALL_RADIUS,
     BALL_START,
-    CONTROL_DT,
     GOAL_LINE_X,
     PHYSICS_DT,
     SCENE_XML,
     SCORING_BOX,
     SceneIndex,
     compile_spec,
+    n_substeps,
     scene_spec,
     servo_ctrl,
 )
+from batter.world.model import LINES_X as WORLD_LINES_X
 from stroke_search.engine.noise import NoisePreset, Perturbation, apply, draw
 
-LINES_X = np.array([2.0, 2.5, 3.0, 3.25])
-"""Goalie lines and the goal line (m)."""
+LINES_X = np.array(WORLD_LINES_X)
 SHOULDER = tx90l.BASE_POSITION + tx90l.LINK_TRANSLATIONS[0] + np.array([0, 0, 0.23])
 """On joint 1's axis at joint 2's height (m): the centre of the arm's reach."""
 REACH = 1.6
@@ -207,7 +208,7 @@ class RolloutEngine:
         self.model = _arm_model(self.contacts, physics_dt, ground)
         self.index = SceneIndex(self.model)
         self.ball_model = _ball_only_model(self.contacts, physics_dt, ground)
-        self.n_substeps = round(CONTROL_DT / physics_dt)
+        self.n_substeps = n_substeps(physics_dt)
         self.threads = threads or os.cpu_count() or 1
         self.chunk = min(chunk_steps, GROUND_CHUNK) if ground else chunk_steps
         self._datas = [mujoco.MjData(self.model) for _ in range(self.threads)]
@@ -482,7 +483,7 @@ class _Tracker:
         self._last_t = np.zeros(b)
         self._lo = tx90l.JOINT_LOWER
         self._hi = tx90l.JOINT_UPPER
-        self._vmax = tx90l.MAX_SPEED * 1.1
+        self._vmax = tx90l.MAX_SPEED * FINAL_SPEED_SLACK
 
     def observe_arm(
         self, rows: np.ndarray, t0: np.ndarray, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
