@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stroke_search.engine.rollout import NO_CONTACT, SCORED, WIDE, RolloutResult
+from stroke_search.engine.outcomes import NO_CONTACT, SCORED, WIDE, RolloutResult
 from stroke_search.loop.cost import TERMS, CostWeights, stroke_cost
 
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from batter.world import tx90l
-from stroke_search.engine.rollout import REACH, SHOULDER
+from stroke_search.engine.scenes import REACH, SHOULDER
 from stroke_search.loop.candidates import RANGES, CandidateBuilder, StrokeParams
 from stroke_search.loop.ik import BAT_HALF, PaddleIK, paddle_frame
 

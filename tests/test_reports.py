@@ -15,7 +15,7 @@ from batter.play.cli import main as play_main
 from batter.play.play_report import prediction_data, timeline_data
 from stroke_search.commands.report import main as report_main
 from stroke_search.commands.search import main as search_main
-from stroke_search.engine.rollout import SCORED, WIDE
+from stroke_search.engine.outcomes import SCORED, WIDE
 from stroke_search.reports.search_report import (
     crossing_data,
     film_indices,

@@ -8,7 +8,9 @@ from batter.world.game import Game
 from batter.world.levels import get_level
 from stroke_search.engine.measure import programs
 from stroke_search.engine.noise import get_preset
-from stroke_search.engine.rollout import SCORED, RolloutEngine, setpoints_to_ctrl
+from stroke_search.engine.outcomes import SCORED
+from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.engine.scenes import setpoints_to_ctrl
 from stroke_search.loop.hand import hand_engine, hand_specs
 
 

@@ -16,8 +16,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from batter.strokes import table as strokes
 from batter.base.errors import BatterError
+from batter.strokes import table as strokes
 from batter.strokes.motion import program_setpoints
 from batter.strokes.table import (
     DEFAULT_DIR,

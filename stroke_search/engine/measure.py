@@ -15,7 +15,8 @@ from batter.strokes.motion import program_setpoints
 from batter.strokes.table import HOLD_FRAMES, LINES_X, Crossing, StrokeTable
 from batter.world.interface import Setpoint
 from stroke_search.engine.noise import get_preset
-from stroke_search.engine.rollout import SCORED, RolloutEngine, RolloutResult
+from stroke_search.engine.outcomes import SCORED, RolloutResult
+from stroke_search.engine.rollout import RolloutEngine
 
 
 @dataclass(frozen=True)

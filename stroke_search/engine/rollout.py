@@ -22,9 +22,7 @@ model at chunk boundaries, so chunks are kept short there (``GROUND_CHUNK``).
 
 from __future__ import annotations
 
-import copy
 import os
-from dataclasses import dataclass
 
 import mujoco
 import mujoco.rollout
@@ -35,157 +33,34 @@ from batter.world import terrain as ground
 from batter.world import tx90l
 from batter.world.contacts import ContactParams, apply_contacts
 from batter.world.interface import Setpoint
-from batter.world.levels import FINAL_SPEED_SLACK
 from batter.world.model import (
     BALL_RADIUS,
     BALL_START,
-    GOAL_LINE_X,
     PHYSICS_DT,
-    SCENE_XML,
-    SCORING_BOX,
     SceneIndex,
-    compile_spec,
     n_substeps,
-    scene_spec,
-    servo_ctrl,
 )
-from batter.world.model import LINES_X as WORLD_LINES_X
+from stroke_search.engine.ball_referee import BallReferee
 from stroke_search.engine.noise import NoisePreset, Perturbation, apply, draw
+from stroke_search.engine.outcomes import RolloutResult
+from stroke_search.engine.scenes import (
+    ARM_SENSORS,
+    REACH,
+    SHOULDER,
+    arm_model,
+    ball_only_model,
+    copy_model,
+    setpoints_to_ctrl,
+)
 
-LINES_X = np.array(WORLD_LINES_X)
-SHOULDER = tx90l.BASE_POSITION + tx90l.LINK_TRANSLATIONS[0] + np.array([0, 0, 0.23])
-"""On joint 1's axis at joint 2's height (m): the centre of the arm's reach."""
-REACH = 1.6
-"""No point of the arm or paddle is farther than this from SHOULDER (m). The paddle's far
-corners reach 1.50 m at most (tests sample the joint space); the rest covers the links' radii."""
-STOP_SPEED = 0.05
-"""A ball slower than this after contact has stopped (m/s)."""
 HORIZON = 4.0
 """Longest rollout from the decision (s): a ball that has not reached the goal line by then is
 too slow to beat chasing goalies, and counts as short."""
-PATH_EVERY = 5
-"""Keep one ball position in this many physics steps for plots."""
 MODEL_CACHE = 2048
 """Most perturbed model sets an engine keeps (each a few hundred kB)."""
 GROUND_CHUNK = 10
 """Physics steps per chunk of the first phase on uneven ground: the slope then starts at most
 20 ms after the ball leaves its pad (about 1 mm of drift at the goal per degree)."""
-
-# Outcome codes of a rollout.
-SCORED, WIDE, POST, SHORT, FELL_OFF, NO_CONTACT, DIVERGED = range(7)
-ARM_SENSORS = ("ball_robot", "robot_floor")
-"""The contact sensors the arm's part of a rollout keeps, in sensordata order."""
-OUTCOME_NAMES = ("scored", "wide", "post", "short", "fell_off", "no_contact", "diverged")
-"""A rollout diverged when its state went non-finite or MuJoCo, finding an unstable
-acceleration, reset it (its clock jumps back); its other figures then mean nothing."""
-
-
-@dataclass(frozen=True)
-class RolloutResult:
-    """What the rollouts of one candidate did; arrays have one row per rollout."""
-
-    cross_t: np.ndarray
-    """(R, 4) time from the decision at which the ball crosses each line (s); NaN if never."""
-    cross_y: np.ndarray
-    """(R, 4) y at each crossing (m); NaN if never."""
-    speed: np.ndarray
-    """(R,) ball speed in the floor plane at the first goalie line (m/s); NaN if never."""
-    contact_t: np.ndarray
-    """(R,) time of first robot contact with the ball (s); NaN if none."""
-    early_contact: np.ndarray
-    """(R,) the robot touched the ball before its swing began."""
-    outcome: np.ndarray
-    """(R,) outcome code, see OUTCOME_NAMES."""
-    floor_contact: np.ndarray
-    """(R,) seconds the robot touched the floor or goal (s)."""
-    limit_time: np.ndarray
-    """(R,) seconds some joint was outside its limits (s)."""
-    speed_time: np.ndarray
-    """(R,) seconds some joint was over its speed limit (s)."""
-    paths: tuple[np.ndarray, ...]
-    """Per rollout, (k, 3) ball positions every PATH_EVERY physics steps (m)."""
-
-    @property
-    def n(self) -> int:
-        return len(self.outcome)
-
-    @classmethod
-    def concat(cls, parts: list[RolloutResult]) -> RolloutResult:
-        """One result of the rollouts of ``parts``, in order (each rollout is independent of
-        the others run beside it, so the halves of a run are the run)."""
-        arrays = {
-            f: np.concatenate([getattr(p, f) for p in parts])
-            for f in (
-                "cross_t",
-                "cross_y",
-                "speed",
-                "contact_t",
-                "early_contact",
-                "outcome",
-                "floor_contact",
-                "limit_time",
-                "speed_time",
-            )
-        }
-        return cls(**arrays, paths=tuple(q for p in parts for q in p.paths))
-
-    @property
-    def diverged(self) -> np.ndarray:
-        """(R,) the rollout's simulation went unstable."""
-        return np.asarray(self.outcome == DIVERGED)
-
-
-def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIndex) -> np.ndarray:
-    """Actuator controls per physics step, (len * n_substeps, nu), held over each control step."""
-    q = np.array([s.q for s in setpoints])
-    qd = np.array([s.qd for s in setpoints])
-    ctrl = servo_ctrl(index, q, qd)
-    return np.repeat(ctrl, n_substeps, axis=0)
-
-
-def _arm_model(contacts: ContactParams, physics_dt: float, bumps: bool = False) -> mujoco.MjModel:
-    """The scene for the arm's part of a rollout: arm, ball and floor only.
-
-    While the ball is within the arm's reach (1.6 m of the shoulder, so x < 0.7 m) neither goal
-    nor goalies can touch it, so they, their pairs and their sensors go. What remains steps
-    bit for bit as in the whole scene (a test), about a tenth faster.
-    """
-    spec = scene_spec()
-    keep_pairs = {"ball_floor", "ball_bat", *(f"ball_link{i}" for i in range(1, 6))}
-    for p in list(spec.pairs):
-        if p.name not in keep_pairs:
-            spec.delete(p)
-    for s in list(spec.sensors):
-        if s.name not in ARM_SENSORS:
-            spec.delete(s)
-    for i in (1, 2, 3):
-        spec.delete(spec.body(f"goalie{i}"))
-    for g in ("post_left", "post_right", "crossbar"):
-        spec.delete(spec.geom(g))
-    if bumps:
-        ground.add_bumps(spec)
-    return compile_spec(spec, contacts, physics_dt)
-
-
-def _ball_only_model(
-    contacts: ContactParams, physics_dt: float, bumps: bool = False
-) -> mujoco.MjModel:
-    """The scene for the rest of a rollout: the ball, the floor and the goal."""
-    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
-    for a in list(spec.actuators):
-        spec.delete(a)
-    for s in list(spec.sensors):
-        spec.delete(s)
-    keep = {"floor", "post_left", "post_right", "crossbar"}
-    for p in list(spec.pairs):
-        if p.geomname2 not in keep:
-            spec.delete(p)
-    spec.delete(spec.body("link0"))
-    for i in (1, 2, 3):
-        spec.delete(spec.body(f"goalie{i}"))
-    if bumps:
-        ground.add_bumps(spec)
-    return compile_spec(spec, contacts, physics_dt)
 
 
 class RolloutEngine:
@@ -205,9 +80,9 @@ class RolloutEngine:
         self.contacts = contacts or ContactParams()
         self.ground = ground
         """Whether rollouts may carry uneven ground (bump geoms, tilt switching)."""
-        self.model = _arm_model(self.contacts, physics_dt, ground)
+        self.model = arm_model(self.contacts, physics_dt, ground)
         self.index = SceneIndex(self.model)
-        self.ball_model = _ball_only_model(self.contacts, physics_dt, ground)
+        self.ball_model = ball_only_model(self.contacts, physics_dt, ground)
         self.n_substeps = n_substeps(physics_dt)
         self.threads = threads or os.cpu_count() or 1
         self.chunk = min(chunk_steps, GROUND_CHUNK) if ground else chunk_steps
@@ -292,7 +167,7 @@ class RolloutEngine:
                 ctrl[row] = padded - p.encoder_offset
                 state0[row, qa : qa + 2] += p.ball_offset
                 state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
-        tracker = _Tracker(b, self.model.opt.timestep, np.repeat(start, n_r))
+        tracker = BallReferee(b, self.model.opt.timestep, np.repeat(start, n_r))
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
@@ -313,15 +188,15 @@ class RolloutEngine:
                 models.append(hit[1])
                 ball_models.append(hit[2])
                 continue
-            mm = _copy(self.model)
+            mm = copy_model(self.model)
             apply(mm, p, self.model)
             ground.write(mm, p.terrain)
             off = mm
             if p.terrain.tilt_deg > 0:
-                off = _copy(mm)
+                off = copy_model(mm)
                 off.opt.gravity[:] = p.terrain.gravity
             models.append((mm, off))
-            bm = _copy(self.ball_model)
+            bm = copy_model(self.ball_model)
             bm.opt.gravity[:] = p.terrain.gravity if p.terrain.tilt_deg > 0 else p.gravity
             apply_contacts(bm, p.contacts)
             ground.write(bm, p.terrain)
@@ -363,7 +238,7 @@ class RolloutEngine:
         models: list[tuple[mujoco.MjModel, mujoco.MjModel]],
         ctrl: np.ndarray,
         state0: np.ndarray,
-        tr: _Tracker,
+        tr: BallReferee,
         n_r: int,
         start: np.ndarray,
         horizon: int,
@@ -409,7 +284,7 @@ class RolloutEngine:
             t0 += n
         tr.finish_timeouts(active)
 
-    def _phase_two(self, models: list[mujoco.MjModel], tr: _Tracker, n_r: int) -> None:
+    def _phase_two(self, models: list[mujoco.MjModel], tr: BallReferee, n_r: int) -> None:
         active = np.flatnonzero(tr.handed & ~tr.done)
         if not active.size:
             return
@@ -449,145 +324,3 @@ def _diverged(state0: np.ndarray, out: np.ndarray, dt: float) -> np.ndarray:
     expected = state0[:, :1] + dt * np.arange(1, n + 1)[None, :]
     clock = np.abs(out[:, :, 0] - expected) > 0.5 * dt
     return np.asarray(clock.any(axis=1) | ~np.isfinite(out).all(axis=(1, 2)))
-
-
-def _copy(model: mujoco.MjModel) -> mujoco.MjModel:
-    """An independent copy of a compiled model (MjModel's copy duplicates its arrays)."""
-    return copy.copy(model)
-
-
-class _Tracker:
-    """Accumulates per-rollout events as chunks come back."""
-
-    def __init__(self, b: int, dt: float, swing: np.ndarray) -> None:
-        self.dt = dt
-        self.swing = swing
-        self.cross_t = np.full((b, len(LINES_X)), np.nan)
-        self.cross_y = np.full((b, len(LINES_X)), np.nan)
-        self.speed = np.full(b, np.nan)
-        self.contact_t = np.full(b, np.nan)
-        self.early = np.zeros(b, dtype=bool)
-        self.outcome = np.full(b, -1)
-        self.done = np.zeros(b, dtype=bool)
-        self.floor = np.zeros(b)
-        self.limit = np.zeros(b)
-        self.fast = np.zeros(b)
-        self.handed = np.zeros(b, dtype=bool)
-        self.hand_t = np.zeros(b)
-        self.hand_step = np.zeros(b, dtype=int)
-        self.hand_q = np.zeros((b, 7))
-        self.hand_v = np.zeros((b, 6))
-        self.paths: list[list[np.ndarray]] = [[] for _ in range(b)]
-        self._last_x = np.full(b, -np.inf)
-        self._last_y = np.zeros(b)
-        self._last_t = np.zeros(b)
-        self._lo = tx90l.JOINT_LOWER
-        self._hi = tx90l.JOINT_UPPER
-        self._vmax = tx90l.MAX_SPEED * FINAL_SPEED_SLACK
-
-    def observe_arm(
-        self, rows: np.ndarray, t0: np.ndarray, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
-    ) -> None:
-        """Arm samples of a chunk; row k's first sample is physics step t0[k] + 1."""
-        touch = sens[:, :, ARM_SENSORS.index("ball_robot")] > 0
-        for k, r in enumerate(rows):
-            hits = np.flatnonzero(touch[k])
-            if hits.size and np.isnan(self.contact_t[r]):
-                self.contact_t[r] = (t0[k] + hits[0] + 1) * self.dt
-        self.floor[rows] += (sens[:, :, ARM_SENSORS.index("robot_floor")] > 0).sum(axis=1) * self.dt
-        outside = ((q < self._lo) | (q > self._hi)).any(axis=-1)
-        self.limit[rows] += outside.sum(axis=1) * self.dt
-        self.fast[rows] += (np.abs(qd) > self._vmax).any(axis=-1).sum(axis=1) * self.dt
-
-    def observe_ball_steps(
-        self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray
-    ) -> None:
-        """Ball samples of a chunk; row k's first sample is physics step t0[k] + 1."""
-        live = ~self.done[rows]
-        rows, t0, ball, vel = rows[live], t0[live], ball[live], vel[live]
-        if not rows.size:
-            return
-        n = ball.shape[1]
-        for k, r in enumerate(rows):
-            first = (-int(t0[k])) % PATH_EVERY
-            self.paths[r].append(ball[k, first::PATH_EVERY].copy())
-        times = (t0[:, None] + 1 + np.arange(n)[None, :]) * self.dt
-        x, y, z = ball[:, :, 0], ball[:, :, 1], ball[:, :, 2]
-        prev_x = np.concatenate([self._last_x[rows, None], x[:, :-1]], axis=1)
-        prev_y = np.concatenate([self._last_y[rows, None], y[:, :-1]], axis=1)
-        prev_t = np.concatenate([self._last_t[rows, None], times[:, :-1]], axis=1)
-        idx = np.arange(len(rows))
-        for li, lx in enumerate(LINES_X):
-            hit = (prev_x < lx) & (x >= lx)
-            first = np.argmax(hit, axis=1)
-            new = hit[idx, first] & np.isnan(self.cross_t[rows, li])
-            if not new.any():
-                continue
-            k, h = idx[new], first[new]
-            a = (lx - prev_x[k, h]) / (x[k, h] - prev_x[k, h])
-            self.cross_t[rows[k], li] = prev_t[k, h] + a * (times[k, h] - prev_t[k, h])
-            self.cross_y[rows[k], li] = prev_y[k, h] + a * (y[k, h] - prev_y[k, h])
-            if li == 0:
-                self.speed[rows[k]] = np.hypot(vel[k, h, 0], vel[k, h, 1])
-        self._last_x[rows], self._last_y[rows], self._last_t[rows] = (
-            x[:, -1],
-            y[:, -1],
-            times[:, -1],
-        )
-        (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
-        inside = np.any((x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1), axis=1)
-        fell = np.any(z < 0, axis=1)
-        past = np.any(x >= GOAL_LINE_X + 0.05, axis=1)
-        touched = np.isfinite(self.contact_t[rows])
-        settled = times[:, -1] > self.swing[rows] * self.dt + 1.0
-        stopped = touched & settled & (np.hypot(vel[:, -1, 0], vel[:, -1, 1]) < STOP_SPEED)
-        ends = np.select([inside, fell, past, stopped], [SCORED, FELL_OFF, WIDE, SHORT], -1)
-        for k in np.flatnonzero(ends >= 0).tolist():
-            code = ends[k]
-            self._end(int(rows[k]), int(code))
-
-    def diverge(self, rows: np.ndarray, bad: np.ndarray) -> None:
-        """End the rows of a chunk whose simulation diverged."""
-        for r in rows[bad]:
-            if not self.done[r]:
-                self.outcome[r] = DIVERGED
-                self.done[r] = True
-
-    def handoff(self, rows: np.ndarray, last: np.ndarray, qa: int, va: int) -> None:
-        self.handed[rows] = True
-        self.hand_t[rows] = last[:, 0]
-        self.hand_step[rows] = np.round(last[:, 0] / self.dt).astype(int)
-        self.hand_q[rows] = last[:, qa : qa + 7]
-        self.hand_v[rows] = last[:, va : va + 6]
-
-    def finish_timeouts(self, rows: np.ndarray) -> None:
-        for r in rows:
-            if not self.done[r]:
-                self._end(int(r), SHORT)
-
-    def _end(self, r: int, code: int) -> None:
-        if np.isnan(self.contact_t[r]):
-            code = NO_CONTACT
-        elif code == WIDE and not np.isnan(self.cross_y[r, 3]):
-            y = self.cross_y[r, 3]
-            if (
-                -1.1 - BALL_RADIUS < y < -1.05 + BALL_RADIUS
-                or 1.1 - BALL_RADIUS < y < 1.15 + BALL_RADIUS
-            ):
-                code = POST
-        self.outcome[r] = code
-        self.done[r] = True
-
-    def result(self, rows: slice) -> RolloutResult:
-        return RolloutResult(
-            cross_t=self.cross_t[rows].copy(),
-            cross_y=self.cross_y[rows].copy(),
-            speed=self.speed[rows].copy(),
-            contact_t=self.contact_t[rows].copy(),
-            early_contact=self.early[rows].copy(),
-            outcome=self.outcome[rows].copy(),
-            floor_contact=self.floor[rows].copy(),
-            limit_time=self.limit[rows].copy(),
-            speed_time=self.fast[rows].copy(),
-            paths=tuple(np.concatenate(p) if p else np.zeros((0, 3)) for p in self.paths[rows]),
-        )

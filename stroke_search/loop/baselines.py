@@ -8,7 +8,8 @@ from dataclasses import dataclass
 from batter.strokes.table import StrokeTable, default_dir, load_dir
 from batter.world.challenges import CHALLENGES
 from stroke_search.engine.measure import StrokeSpec, measure
-from stroke_search.engine.rollout import RolloutEngine, RolloutResult
+from stroke_search.engine.outcomes import RolloutResult
+from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.hand import HAND_DIR, hand_engine, hand_specs
 
 

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from stroke_search.engine.rollout import NO_CONTACT, SCORED, RolloutResult
+from stroke_search.engine.outcomes import NO_CONTACT, SCORED, RolloutResult
 
 GOAL_LINE = 3
 TERMS = ("target", "spread", "miss", "no_contact", "early_contact", "floor", "limits", "slow")

@@ -17,7 +17,8 @@ from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable, save
 from stroke_search.engine.measure import StrokeSpec, measure, programs
 from stroke_search.engine.noise import Perturbation, get_preset
-from stroke_search.engine.rollout import RolloutEngine, RolloutResult
+from stroke_search.engine.outcomes import RolloutResult
+from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop import workers
 from stroke_search.loop.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.loop.config import PLAY_REST, RESTS, SearchConfig

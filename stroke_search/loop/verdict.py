@@ -7,7 +7,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from stroke_search.engine.rollout import RolloutResult
+from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.loop.cost import stroke_cost
 
 ON_TARGET = 0.10

@@ -10,7 +10,9 @@ import numpy as np
 from batter.base.atomic import save_npz
 from batter.world.model import CONTROL_DT
 from stroke_search.engine.measure import StrokeSpec, programs
-from stroke_search.engine.rollout import RolloutEngine, RolloutResult, setpoints_to_ctrl
+from stroke_search.engine.outcomes import RolloutResult
+from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.engine.scenes import setpoints_to_ctrl
 
 RESULTS = "rollouts.npz"
 FILM = "film.npz"

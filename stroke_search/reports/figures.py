@@ -13,7 +13,7 @@ import numpy as np
 
 from batter.base.atomic import save_figure
 from batter.world.model import BALL_START, FLOOR_HALF, GOAL_LINE_X, GOALIE_X
-from stroke_search.engine.rollout import RolloutResult
+from stroke_search.engine.outcomes import RolloutResult
 
 FIG_DPI = 100
 FAN_SIZE = (9.0, 4.5)

@@ -21,7 +21,8 @@ import optuna
 from batter.base.atomic import save_figure
 from batter.base.errors import BatterError
 from batter.base.htmlpage import write_page
-from stroke_search.engine.rollout import LINES_X, OUTCOME_NAMES, RolloutResult
+from batter.world.model import LINES_X
+from stroke_search.engine.outcomes import OUTCOME_NAMES, RolloutResult
 from stroke_search.loop.cost import TERMS, stroke_cost
 from stroke_search.loop.study import open_storage
 from stroke_search.reports.artifacts import FILM, RESULTS, load_film, load_results

@@ -20,7 +20,8 @@ from batter.base.htmlpage import write_page
 from batter.strokes.table import StrokeTable, load_dir
 from stroke_search.engine.measure import StrokeSpec, measure
 from stroke_search.engine.noise import get_preset
-from stroke_search.engine.rollout import RolloutEngine, RolloutResult
+from stroke_search.engine.outcomes import RolloutResult
+from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.baselines import shipped_dir
 from stroke_search.loop.hand import HAND_DIR
 from stroke_search.loop.verdict import standing

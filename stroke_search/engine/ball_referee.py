@@ -1,0 +1,171 @@
+"""The search's referee: it follows every rollout of a batch as chunks of it come back, and
+records where and when its ball crosses each line, its speed, the robot's touches and limit
+breaks, and how it ended (``outcomes``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from batter.world import tx90l
+from batter.world.levels import FINAL_SPEED_SLACK
+from batter.world.model import (
+    BALL_RADIUS,
+    GOAL_LINE_X,
+    SCORING_BOX,
+)
+from batter.world.model import LINES_X as WORLD_LINES_X
+from stroke_search.engine.outcomes import (
+    DIVERGED,
+    FELL_OFF,
+    NO_CONTACT,
+    POST,
+    SCORED,
+    SHORT,
+    WIDE,
+    RolloutResult,
+)
+from stroke_search.engine.scenes import ARM_SENSORS
+
+LINES_X = np.array(WORLD_LINES_X)
+
+STOP_SPEED = 0.05
+"""A ball slower than this after contact has stopped (m/s)."""
+PATH_EVERY = 5
+"""Keep one ball position in this many physics steps for plots."""
+
+
+class BallReferee:
+    """Accumulates per-rollout events as chunks come back."""
+
+    def __init__(self, b: int, dt: float, swing: np.ndarray) -> None:
+        self.dt = dt
+        self.swing = swing
+        self.cross_t = np.full((b, len(LINES_X)), np.nan)
+        self.cross_y = np.full((b, len(LINES_X)), np.nan)
+        self.speed = np.full(b, np.nan)
+        self.contact_t = np.full(b, np.nan)
+        self.early = np.zeros(b, dtype=bool)
+        self.outcome = np.full(b, -1)
+        self.done = np.zeros(b, dtype=bool)
+        self.floor = np.zeros(b)
+        self.limit = np.zeros(b)
+        self.fast = np.zeros(b)
+        self.handed = np.zeros(b, dtype=bool)
+        self.hand_t = np.zeros(b)
+        self.hand_step = np.zeros(b, dtype=int)
+        self.hand_q = np.zeros((b, 7))
+        self.hand_v = np.zeros((b, 6))
+        self.paths: list[list[np.ndarray]] = [[] for _ in range(b)]
+        self._last_x = np.full(b, -np.inf)
+        self._last_y = np.zeros(b)
+        self._last_t = np.zeros(b)
+        self._lo = tx90l.JOINT_LOWER
+        self._hi = tx90l.JOINT_UPPER
+        self._vmax = tx90l.MAX_SPEED * FINAL_SPEED_SLACK
+
+    def observe_arm(
+        self, rows: np.ndarray, t0: np.ndarray, q: np.ndarray, qd: np.ndarray, sens: np.ndarray
+    ) -> None:
+        """Arm samples of a chunk; row k's first sample is physics step t0[k] + 1."""
+        touch = sens[:, :, ARM_SENSORS.index("ball_robot")] > 0
+        for k, r in enumerate(rows):
+            hits = np.flatnonzero(touch[k])
+            if hits.size and np.isnan(self.contact_t[r]):
+                self.contact_t[r] = (t0[k] + hits[0] + 1) * self.dt
+        self.floor[rows] += (sens[:, :, ARM_SENSORS.index("robot_floor")] > 0).sum(axis=1) * self.dt
+        outside = ((q < self._lo) | (q > self._hi)).any(axis=-1)
+        self.limit[rows] += outside.sum(axis=1) * self.dt
+        self.fast[rows] += (np.abs(qd) > self._vmax).any(axis=-1).sum(axis=1) * self.dt
+
+    def observe_ball_steps(
+        self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray
+    ) -> None:
+        """Ball samples of a chunk; row k's first sample is physics step t0[k] + 1."""
+        live = ~self.done[rows]
+        rows, t0, ball, vel = rows[live], t0[live], ball[live], vel[live]
+        if not rows.size:
+            return
+        n = ball.shape[1]
+        for k, r in enumerate(rows):
+            first = (-int(t0[k])) % PATH_EVERY
+            self.paths[r].append(ball[k, first::PATH_EVERY].copy())
+        times = (t0[:, None] + 1 + np.arange(n)[None, :]) * self.dt
+        x, y, z = ball[:, :, 0], ball[:, :, 1], ball[:, :, 2]
+        prev_x = np.concatenate([self._last_x[rows, None], x[:, :-1]], axis=1)
+        prev_y = np.concatenate([self._last_y[rows, None], y[:, :-1]], axis=1)
+        prev_t = np.concatenate([self._last_t[rows, None], times[:, :-1]], axis=1)
+        idx = np.arange(len(rows))
+        for li, lx in enumerate(LINES_X):
+            hit = (prev_x < lx) & (x >= lx)
+            first = np.argmax(hit, axis=1)
+            new = hit[idx, first] & np.isnan(self.cross_t[rows, li])
+            if not new.any():
+                continue
+            k, h = idx[new], first[new]
+            a = (lx - prev_x[k, h]) / (x[k, h] - prev_x[k, h])
+            self.cross_t[rows[k], li] = prev_t[k, h] + a * (times[k, h] - prev_t[k, h])
+            self.cross_y[rows[k], li] = prev_y[k, h] + a * (y[k, h] - prev_y[k, h])
+            if li == 0:
+                self.speed[rows[k]] = np.hypot(vel[k, h, 0], vel[k, h, 1])
+        self._last_x[rows], self._last_y[rows], self._last_t[rows] = (
+            x[:, -1],
+            y[:, -1],
+            times[:, -1],
+        )
+        (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
+        inside = np.any((x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1), axis=1)
+        fell = np.any(z < 0, axis=1)
+        past = np.any(x >= GOAL_LINE_X + 0.05, axis=1)
+        touched = np.isfinite(self.contact_t[rows])
+        settled = times[:, -1] > self.swing[rows] * self.dt + 1.0
+        stopped = touched & settled & (np.hypot(vel[:, -1, 0], vel[:, -1, 1]) < STOP_SPEED)
+        ends = np.select([inside, fell, past, stopped], [SCORED, FELL_OFF, WIDE, SHORT], -1)
+        for k in np.flatnonzero(ends >= 0).tolist():
+            code = ends[k]
+            self._end(int(rows[k]), int(code))
+
+    def diverge(self, rows: np.ndarray, bad: np.ndarray) -> None:
+        """End the rows of a chunk whose simulation diverged."""
+        for r in rows[bad]:
+            if not self.done[r]:
+                self.outcome[r] = DIVERGED
+                self.done[r] = True
+
+    def handoff(self, rows: np.ndarray, last: np.ndarray, qa: int, va: int) -> None:
+        self.handed[rows] = True
+        self.hand_t[rows] = last[:, 0]
+        self.hand_step[rows] = np.round(last[:, 0] / self.dt).astype(int)
+        self.hand_q[rows] = last[:, qa : qa + 7]
+        self.hand_v[rows] = last[:, va : va + 6]
+
+    def finish_timeouts(self, rows: np.ndarray) -> None:
+        for r in rows:
+            if not self.done[r]:
+                self._end(int(r), SHORT)
+
+    def _end(self, r: int, code: int) -> None:
+        if np.isnan(self.contact_t[r]):
+            code = NO_CONTACT
+        elif code == WIDE and not np.isnan(self.cross_y[r, 3]):
+            y = self.cross_y[r, 3]
+            if (
+                -1.1 - BALL_RADIUS < y < -1.05 + BALL_RADIUS
+                or 1.1 - BALL_RADIUS < y < 1.15 + BALL_RADIUS
+            ):
+                code = POST
+        self.outcome[r] = code
+        self.done[r] = True
+
+    def result(self, rows: slice) -> RolloutResult:
+        return RolloutResult(
+            cross_t=self.cross_t[rows].copy(),
+            cross_y=self.cross_y[rows].copy(),
+            speed=self.speed[rows].copy(),
+            contact_t=self.contact_t[rows].copy(),
+            early_contact=self.early[rows].copy(),
+            outcome=self.outcome[rows].copy(),
+            floor_contact=self.floor[rows].copy(),
+            limit_time=self.limit[rows].copy(),
+            speed_time=self.fast[rows].copy(),
+            paths=tuple(np.concatenate(p) if p else np.zeros((0, 3)) for p in self.paths[rows]),
+        )
