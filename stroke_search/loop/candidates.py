@@ -28,11 +28,11 @@ import pinocchio as pin
 
 from batter.strokes.motion import frames_for_move
 from batter.world import tx90l
-from batter.world.model import BALL_RADIUS, BALL_START, CONTROL_DT
+from batter.world.model import BALL_RADIUS, BALL_REST_Z, BALL_START, CONTROL_DT
 from stroke_search.engine.measure import StrokeSpec
 from stroke_search.loop.ik import BAT_HALF, PaddleIK, paddle_frame
 
-BALL_REST = np.array([BALL_START[0], BALL_START[1], BALL_RADIUS + 0.0025])
+BALL_REST = np.array([BALL_START[0], BALL_START[1], BALL_REST_Z])
 """Centre of the settled ball (m): radius plus the contact margin above the floor."""
 CONTACT_GAP = 0.005
 """Ball and paddle margins together (m): the distance at which they touch."""
@@ -97,12 +97,18 @@ class Candidate:
 class CandidateBuilder:
     """Parameters -> waypoints, with one IK solver reused across candidates.
 
-    Every stroke starts from and returns to ``rest``, which the rollouts also start from.
+    Every stroke starts from and returns to ``rest``, which the rollouts also start from. A
+    stroke will also be played from each pose of ``also_from`` (the pose the robot waits in,
+    when the search starts strokes elsewhere): the moves from there to the prestroke pose and
+    back must keep clear of the floor and, on the way in, of the ball.
     """
 
-    def __init__(self, rest: np.ndarray = tx90l.READY) -> None:
+    def __init__(
+        self, rest: np.ndarray = tx90l.READY, also_from: tuple[np.ndarray, ...] = ()
+    ) -> None:
         self.ik = PaddleIK()
         self.rest = np.array(rest, dtype=float)
+        self.also_from = tuple(np.array(q, dtype=float) for q in also_from)
         self.starts = [
             tx90l.HOME,
             np.array([1.0, -0.98, 1.40, 1.67, 0.0, 1.6]),
@@ -156,6 +162,12 @@ class CandidateBuilder:
                 seconds,
                 solves,
             )
+        for other in self.also_from:
+            fault = self.ik.path_fault(other, pre, BALL_REST) or self.ik.path_fault(
+                prerec, other, None
+            )
+            if fault:
+                return Candidate(p, None, f"from the waiting pose: {fault}", seconds, solves)
         rest = self.rest
         frames = {
             "pre_stroke": frames_for_move(rest, pre),

@@ -14,12 +14,16 @@ import numpy as np
 import pinocchio as pin
 
 from batter.world import tx90l
-from batter.world.model import ARM_XML
+from batter.world.model import ARM_XML, BALL_RADIUS
 
 BAT_HALF = np.array([0.0153, 0.0595, 0.12195])
 """Half extents of the paddle box in link 6 (m); it spans z from 0 to 0.2439."""
 FLOOR_CLEARANCE = 0.01
 """Least height above the floor of any joint origin or paddle corner in an accepted pose (m)."""
+BALL_CLEARANCE = 0.01
+"""Least gap between the paddle and the resting ball's surface on the way to a stroke (m)."""
+PATH_SAMPLES = 24
+"""Poses checked along a move: the longest moves (0.6 s) are then checked every 25 ms."""
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,29 @@ class PaddleIK:
         m6 = self.data.oMf[self.frame]
         zs.extend((m6.rotation @ self._bat_corners.T + m6.translation[:, None])[2])
         return float(min(zs)) + float(tx90l.BASE_POSITION[2])
+
+    def paddle_gap(self, q: np.ndarray, point: np.ndarray) -> float:
+        """Distance from ``point`` (world, m) to the paddle box at ``q`` (m); 0 inside it."""
+        m6 = self.pose(q)
+        local = m6.rotation.T @ (np.asarray(point) - m6.translation)
+        centre = np.array([0.0, 0.0, BAT_HALF[2]])
+        outside = np.maximum(np.abs(local - centre) - BAT_HALF, 0.0)
+        return float(np.linalg.norm(outside))
+
+    def path_fault(
+        self, a: np.ndarray, b: np.ndarray, ball: np.ndarray | None, samples: int = PATH_SAMPLES
+    ) -> str:
+        """Why the straight joint-space move from ``a`` to ``b`` (what the motion queue plays)
+        cannot be played: a joint or paddle corner below FLOOR_CLEARANCE, or the paddle within
+        BALL_CLEARANCE of the ball's surface at ``ball`` (m); "" if it can."""
+        for s in np.linspace(0.0, 1.0, samples)[1:-1]:
+            q = a + s * (b - a)
+            low = self.lowest_point(q)
+            if low < FLOOR_CLEARANCE:
+                return f"the move passes {low * 100:.1f} cm above the floor"
+            if ball is not None and self.paddle_gap(q, ball) < BALL_RADIUS + BALL_CLEARANCE:
+                return "the move sweeps the paddle through the ball"
+        return ""
 
     def solve(
         self,

@@ -83,7 +83,8 @@ def run_search(
     study = open_study(cfg.study_name, storage, sampler, cfg.resume, make_pruner(cfg.pruner))
     rest = RESTS[cfg.rest]
     engine = engine or RolloutEngine(rest=rest, ground=preset.has_ground)
-    builder = CandidateBuilder(rest)
+    play_rest = RESTS[PLAY_REST]
+    builder = CandidateBuilder(rest, () if cfg.rest == PLAY_REST else (play_rest,))
     perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
     plan = stages(cfg.rollouts, cfg.pruner)
     rollout_pruned = 0
