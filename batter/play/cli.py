@@ -173,7 +173,7 @@ def play(argv: list[str] | None = None) -> int:
         print("\r", end="", file=sys.stderr)
     report_tail(result, a.quiet)
     if not a.quiet and not any(s.swung for s in robot.shots):
-        print(f"no shot was taken: {no_shot_reason(robot)}")
+        print(f"no shot was taken: {robot.why_no_shot()}")
     if recorder is not None and a.report is not None:
         from batter.play.play_report import build_play_report
 
@@ -184,29 +184,6 @@ def play(argv: list[str] | None = None) -> int:
 
         print(f"wrote {write_animation(frames, a.video, fps=50 / VIDEO_EVERY)}")
     return 0
-
-
-def no_shot_reason(robot: Robot) -> str:
-    """Why a game ended without a swing, from what the robot saw and decided."""
-    from batter.robot.chooser import playable
-
-    usable = [t.name for t in robot.strokes if playable(t)]
-    if not usable:
-        return (
-            f"none of the {len(robot.strokes)} stroke tables says where its ball crosses every "
-            "goalie line, so the chooser has nothing to aim with; re-measure or re-search them"
-        )
-    gave_up = len(robot.shots)
-    if gave_up:
-        return (
-            f"the robot set up {gave_up} shots and gave each up when its hole closed before the "
-            "swing; the strokes' setup may be too slow for this level"
-        )
-    return (
-        "the chooser never found a hole its strokes clear by "
-        f"{robot.config.threshold:.2f} m with {robot.config.sigma_k:g} spreads; the strokes' "
-        "spreads may be too wide, or their rest pose too far from the ball (see the play report)"
-    )
 
 
 def play_seeds(a: argparse.Namespace, spec: GameSpec, replaced: tuple[str, ...]) -> int:

@@ -18,41 +18,24 @@ configuration is within ``q_tol`` of the target and every joint is slower than `
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from batter.robot.chooser import Chooser, Shot
+from batter.robot.ball_watch import BallWatch
+from batter.robot.chooser import Chooser, Shot, playable
 from batter.robot.estimator import Estimate, StateEstimator
-from batter.robot.learner import Observation as BallTrack
+from batter.robot.goalie_feed import GoalieFeed
 from batter.robot.learner import StrokeLearner
 from batter.robot.predictor import SineFit, SinePredictor
+from batter.robot.urgency import caution, shot_cycle
 from batter.strokes.motion import MotionQueue, Segment
 from batter.strokes.table import StrokeTable
 from batter.world.interface import Observation, Setpoint
 from batter.world.levels import Level
-from batter.world.model import CONTROL_DT, GOALIE_X
+from batter.world.model import CONTROL_DT
 from batter.world.referee import MAX_BALLS
-
-READY_WAIT = 0.2
-"""The estimator's 10 still frames before a respawned ball counts as ready (s)."""
-
-
-def shot_cycle(strokes: Sequence[StrokeTable]) -> float:
-    """Median time from a decision until the next ball can be ready (s): the ball's time to
-    the goal line, the recovery after it, and the estimator's wait for a resting ball."""
-    times = []
-    for s in strokes:
-        goal = s.crossings[-1].t
-        if not np.isfinite(goal):
-            continue
-        swing_end = s.setup_time + (s.frames["stroke"] + s.frames["pre_recover"]) * CONTROL_DT
-        recover = s.frames["recover"] * CONTROL_DT
-        times.append(max(goal, swing_end + recover) + READY_WAIT)
-    return float(np.median(times)) if times else 3.0
-
 
 STATES = ("precycle", "waiting", "pre_stroke", "stroke", "pre_recover", "recover", "user")
 
@@ -124,18 +107,18 @@ class Robot:
         self._shot: Shot | None = None
         self._pending: list[Segment] = []
         self._settle = 0
-        self._residuals: list[deque[float]] = [deque(maxlen=5) for _ in range(3)]
+        self.feed = GoalieFeed(self.config.chase_zone_x, self.config.offset_floor)
         self.shots: list[ShotLog] = []
         self.last_estimate: Estimate | None = None
         self.transitions: list[tuple[float, str]] = []
         """(time (s), state entered), in order."""
         self._t = 0.0
         self.cycle = shot_cycle(self.strokes)
-        self.learner = StrokeLearner(self.chooser.strokes)
-        self._track: BallTrack | None = None
         """Time one shot takes from decision until the next ball can be ready (s)."""
-        self._zone_start: float | None = None
-        self._clean_after = 0.0
+        self.learner = StrokeLearner(self.chooser.strokes)
+        self.watch = BallWatch(self.learner, self.config.learn_strokes)
+        self.waited = {"ball not ready": 0, "fits not trusted yet": 0, "no clear hole": 0}
+        """Control steps spent waiting, by what the robot waited for (steps)."""
 
     # --- the Controller protocol -----------------------------------------------------------
 
@@ -148,8 +131,9 @@ class Robot:
         self.predictor.start_cycle()
         est = self.estimator.update(obs.t, obs.blobs)
         self.last_estimate = est
-        self._learn(est)
-        self._watch_ball(est)
+        self.feed.feed(est, self.predictor)
+        if self.watch.see(est):
+            self.chooser.learned(*self.learner.corrections())
         if not self._started:
             self._started = True
             self.queue.push(Segment(obs.q, self.rest, self.config.precycle_frames, "precycle"))
@@ -184,10 +168,15 @@ class Robot:
     def _on_waiting(self, obs: Observation, est: Estimate) -> None:
         if not est.ball_ready:
             self.substate = 0
+            self.waited["ball not ready"] += 1
             return
         self.substate = 1
-        shot = self._choose(obs.t)
+        if not self._fits_trusted():
+            self.waited["fits not trusted yet"] += 1
+            return
+        shot = self.chooser.choose(obs.t, self.sine_model, self.feed.offsets(), self.caution(obs.t))
         if shot is None:
+            self.waited["no clear hole"] += 1
             return
         table = self._by_name[shot.stroke]
         segments = table.segments(self.queue.target)
@@ -215,7 +204,7 @@ class Robot:
             equivalent = obs.t - table.setup_time
             again = next(
                 s
-                for s in self.chooser.evaluate(equivalent, self.sine_model, self._offsets())
+                for s in self.chooser.evaluate(equivalent, self.sine_model, self.feed.offsets())
                 if s.stroke == table.name
             )
             if again.clearance <= self.config.threshold or self._settle > self.config.settle_limit:
@@ -227,9 +216,9 @@ class Robot:
                 self._goto("precycle")
                 return
         self.queue.push(self._pending[0])
-        self._finish_track()
         assert self._shot is not None
-        self._track = BallTrack(self._shot.stroke)
+        if self.watch.start(self._shot.stroke):
+            self.chooser.learned(*self.learner.corrections())
         self._goto("stroke")
 
     def _on_stroke(self, obs: Observation, est: Estimate) -> None:
@@ -265,50 +254,6 @@ class Robot:
         err = np.abs(obs.q - self.queue.target)
         return bool(np.all(err < tol) and np.all(np.abs(obs.qd) < qd_tol))
 
-    def _watch_ball(self, est: Estimate) -> None:
-        """Follow the last shot's ball, and learn from it once it is over."""
-        if self._track is None:
-            return
-        if self._track.ended or (est.ball_ready and self._track.xs):
-            self._finish_track()  # blocked, turned back, or a new ball rests at the start
-        elif est.ball is not None and est.ball[0] > GOALIE_X[0] - 0.5:
-            self._track.add(float(est.ball[0]), float(est.ball[1]))
-
-    def _finish_track(self) -> None:
-        if self._track is not None and self.config.learn_strokes:
-            self.learner.learn(self._track)
-            self.chooser.learned(*self.learner.corrections())
-        self._track = None
-
-    def _learn(self, est: Estimate) -> None:
-        """Feed the goalie fits with samples that can hold no chase offset.
-
-        A goalie chases only while the ball is within 1.5 m short of its line, and its offset
-        then decays at the chase speed, so for as long again at most. Samples from the moment
-        the ball enters the zone until that long after it leaves are kept out of the fits.
-        """
-        t = est.t
-        in_zone = est.ball is None and self._zone_start is not None
-        if est.ball is not None and est.ball[0] > self.config.chase_zone_x:
-            in_zone = True
-        if in_zone:
-            if self._zone_start is None:
-                self._zone_start = t
-            self._clean_after = t + (t - self._zone_start) + 0.1
-        elif self._zone_start is not None:
-            self._zone_start = None
-        clean = self._zone_start is None and t >= self._clean_after
-        for i in range(3):
-            y = est.goalie_y[i]
-            if not np.isfinite(y):
-                continue
-            name = f"goalie{i + 1}"
-            fit = self.predictor.fits.get(name)
-            if fit is not None:
-                self._residuals[i].append(y - float(fit(t)))
-            if clean:
-                self.predictor.add_point(t, {name: y})
-
     def sine_model(self, i: int, times: np.ndarray) -> np.ndarray:
         """Goalie i's predicted corner y (m) at ``times`` (s), without chase; NaN before a fit.
 
@@ -321,39 +266,47 @@ class Robot:
         never fits, so watching the robot cannot change what it does next."""
         return _evaluate(self.predictor.peek(f"goalie{i + 1}"), times)
 
-    def _offsets(self) -> np.ndarray:
-        """Each goalie's chase offset now (m): the median of its last residuals, if clearly one."""
-        out = np.zeros(3)
-        for i in range(3):
-            r = self._residuals[i]
-            if len(r) >= 3:
-                m = float(np.median(r))
-                out[i] = m if abs(m) > self.config.offset_floor else 0.0
-        return out
-
-    def _choose(self, t: float) -> Shot | None:
+    def _fits_trusted(self) -> bool:
+        """Every goalie has a fit whose history spans enough of its period to extrapolate
+        seconds ahead."""
         for i in range(3):
             fit = self.predictor.fit(f"goalie{i + 1}")
             if fit is None:
-                return None
+                return False
             if self.predictor.span(f"goalie{i + 1}") < self.config.trust_fraction * fit.period:
-                return None  # too little of a period seen to extrapolate seconds ahead
-        return self.chooser.choose(t, self.sine_model, self._offsets(), self.caution(t))
+                return False
+        return True
 
     def caution(self, t: float) -> float:
-        """How much of a stroke's spread counts against a shot now (0..1).
-
-        Ten balls in the level's time: a robot that waits for certain holes while time runs
-        out scores nothing with the balls it never plays. So when the time left per ball
-        shrinks below ``relaxed_slack`` shot cycles, the spread counts for less, down to
-        nothing at one cycle per ball, where a shot at the mean path beats no shot.
-        """
+        """How much of a stroke's spread counts against a shot now (0..1): see ``urgency``."""
         left = MAX_BALLS - sum(s.swung for s in self.shots)
-        if left <= 0:
-            return 1.0
-        slack = (self.level.time_limit - t) / left / self.cycle
-        lo, hi = 1.0, self.config.relaxed_slack
-        return float(np.clip((slack - lo) / (hi - lo), 0.0, 1.0)) if hi > lo else 1.0
+        return caution(self.level.time_limit - t, left, self.cycle, self.config.relaxed_slack)
+
+    def why_no_shot(self) -> str:
+        """Why no swing has happened yet, from what the robot waited for."""
+        if not any(playable(t) for t in self.strokes):
+            return (
+                f"none of the {len(self.strokes)} stroke tables says where its ball crosses "
+                "every goalie line, so the chooser has nothing to aim with"
+            )
+        if self.shots:
+            return (
+                f"the robot set up {len(self.shots)} shots and gave each up when its hole "
+                "closed before the swing; the strokes' setup may be too slow for this level"
+            )
+        total = sum(self.waited.values())
+        if not total:
+            return "the robot never reached its waiting pose"
+        parts = ", ".join(f"{what} {n * CONTROL_DT:.1f} s" for what, n in self.waited.items() if n)
+        hint = {
+            "ball not ready": "the estimator never saw the ball at rest at its start",
+            "fits not trusted yet": "the goalie fits never covered enough of a period",
+            "no clear hole": (
+                f"no stroke cleared a goalie by {self.config.threshold:.2f} m with its spread; "
+                "the strokes' spreads may be too wide for this level"
+            ),
+        }[max(self.waited, key=lambda k: self.waited[k])]
+        return f"it waited for: {parts}; mostly {hint}"
 
 
 def _evaluate(fit: SineFit | None, times: np.ndarray) -> np.ndarray:
