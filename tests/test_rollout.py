@@ -86,11 +86,10 @@ def test_rollout_matches_play(engine):
 def test_every_shipped_stroke_hits_and_scores_in_the_nominal_world():
     """Contact holds at stroke speeds (up to 4 m/s, 8 mm a step): no stroke passes through."""
     from batter.strokes.table import load_dir
-    from stroke_search.engine.measure import StrokeSpec
 
     tables = load_dir()
     eng = RolloutEngine(rest=tables[0].pose("postrecovery"))
-    specs = [StrokeSpec(t.name, t.waypoints, t.frames, t.kind, t.target_y) for t in tables]
+    specs = [t.stroke() for t in tables]
     res = eng.run(
         programs(specs), eng.perturbations(1, get_preset("none"), 0), [s.swing_start for s in specs]
     )

@@ -88,49 +88,34 @@ class Crossing:
 
 
 @dataclass(frozen=True)
-class StrokeTable:
-    """One stroke: how to play it and what it does."""
+class Stroke:
+    """How to play one stroke: its poses and frame counts, which with the motion queue define
+    the exact setpoints played. A search builds these; measuring one makes a StrokeTable."""
 
     name: str
     waypoints: dict[str, list[float]]
     """prestroke, poststroke, prerecovery, postrecovery poses, joints 1..6 (rad)."""
     frames: dict[str, int]
     """Control steps of the pre_stroke, stroke, pre_recover and recover moves."""
-    crossings: tuple[Crossing, ...]
-    """One per line of LINES_X, in order."""
-    success_rate: float
-    """Fraction of noisy rollouts that scored (1)."""
-    rollouts: int
-    """Rollouts behind the figures."""
-    noise: str
-    """Noise preset of the rollouts."""
     kind: str = "searched"
     """'hand-tuned' or 'searched'."""
     target_y: float | None = None
     """Goal-line y the stroke was searched for (m)."""
-    ball_speed: float = 0.0
-    """Mean ball speed at the first goalie line (m/s)."""
-    contact_time: float = 0.0
-    """Mean time from the decision to first bat contact (s); NaN if the bat never touched it."""
     hold_frames: int = HOLD_FRAMES
-    cost: dict[str, float] = field(default_factory=dict)
-    """Cost terms of the search, if any."""
-    provenance: dict[str, Any] = field(default_factory=dict)
-    schema_version: int = SCHEMA_VERSION
+    """Control steps the arm holds its prestroke pose before the swing."""
 
     @property
     def setup_time(self) -> float:
         """Time from the decision to the first setpoint of the swing (s)."""
-        return (self.frames["pre_stroke"] + self.hold_frames) * CONTROL_DT
+        return self.swing_start * CONTROL_DT
+
+    @property
+    def swing_start(self) -> int:
+        """Control step, from the decision, at which the swing begins."""
+        return self.frames["pre_stroke"] + self.hold_frames
 
     def pose(self, name: str) -> np.ndarray:
         return np.array(self.waypoints[name], dtype=float)
-
-    def crossing(self, x: float) -> Crossing:
-        for c in self.crossings:
-            if abs(c.x - x) < 1e-9:
-                return c
-        raise BatterError(f"stroke {self.name!r} has no crossing at x = {x}")
 
     def segments(self, start: np.ndarray) -> list[Segment]:
         """The whole program from ``start`` (the arm's pose at the decision) back to rest."""
@@ -144,6 +129,52 @@ class StrokeTable:
             Segment(post, prerec, f["pre_recover"], "pre_recover"),
             Segment(prerec, postrec, f["recover"], "recover"),
         ]
+
+    def stroke(self) -> Stroke:
+        """Just how to play it (a table without its measurements)."""
+        return Stroke(
+            self.name, self.waypoints, self.frames, self.kind, self.target_y, self.hold_frames
+        )
+
+    def measured(self, **figures: Any) -> StrokeTable:
+        """This stroke with what rollouts measured of it."""
+        return StrokeTable(
+            name=self.name,
+            waypoints=self.waypoints,
+            frames=self.frames,
+            kind=self.kind,
+            target_y=self.target_y,
+            hold_frames=self.hold_frames,
+            **figures,
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class StrokeTable(Stroke):
+    """One stroke: how to play it and what it does."""
+
+    crossings: tuple[Crossing, ...]
+    """One per line of LINES_X, in order."""
+    success_rate: float
+    """Fraction of noisy rollouts that scored (1)."""
+    rollouts: int
+    """Rollouts behind the figures."""
+    noise: str
+    """Noise preset of the rollouts."""
+    ball_speed: float = 0.0
+    """Mean ball speed at the first goalie line (m/s)."""
+    contact_time: float = 0.0
+    """Mean time from the decision to first bat contact (s); NaN if the bat never touched it."""
+    cost: dict[str, float] = field(default_factory=dict)
+    """Cost terms of the search, if any."""
+    provenance: dict[str, Any] = field(default_factory=dict)
+    schema_version: int = SCHEMA_VERSION
+
+    def crossing(self, x: float) -> Crossing:
+        for c in self.crossings:
+            if abs(c.x - x) < 1e-9:
+                return c
+        raise BatterError(f"stroke {self.name!r} has no crossing at x = {x}")
 
     def to_json(self) -> dict[str, Any]:
         """The table as JSON values; what was not measured (NaN) is None."""

@@ -21,7 +21,6 @@ import optuna
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable, load, save
-from stroke_search.engine.measure import StrokeSpec
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
@@ -336,7 +335,7 @@ def save_artifacts(cfg: SearchConfig, result: SearchResult, b: Baselines) -> lis
     }
     save_results(cfg.out / RESULTS, groups)
     w = result.winner
-    spec = StrokeSpec(w.name, w.waypoints, w.frames, w.kind, w.target_y)
+    spec = w.stroke()
     save_film(cfg.out / FILM, replay_qpos(result.play_engine, spec))
     return [cfg.out / RESULTS, cfg.out / FILM]
 

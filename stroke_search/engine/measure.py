@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import platform
-from dataclasses import dataclass
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -12,48 +10,22 @@ import numpy as np
 from batter import __version__
 from batter.base.errors import BatterError
 from batter.strokes.motion import program_setpoints
-from batter.strokes.table import HOLD_FRAMES, LINES_X, Crossing, StrokeTable
+from batter.strokes.table import LINES_X, Crossing, Stroke, StrokeTable
 from batter.world.interface import Setpoint
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.outcomes import SCORED, RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
 
 
-@dataclass(frozen=True)
-class StrokeSpec:
-    """A stroke before it is measured: its poses and frame counts."""
-
-    name: str
-    waypoints: dict[str, list[float]]
-    frames: dict[str, int]
-    kind: str = "searched"
-    target_y: float | None = None
-
-    def table(self, **measured: Any) -> StrokeTable:
-        return StrokeTable(
-            name=self.name,
-            waypoints=self.waypoints,
-            frames=self.frames,
-            kind=self.kind,
-            target_y=self.target_y,
-            **measured,
-        )
-
-    @property
-    def swing_start(self) -> int:
-        return self.frames["pre_stroke"] + HOLD_FRAMES
-
-
-def programs(specs: list[StrokeSpec]) -> list[list[Setpoint]]:
+def programs(specs: list[Stroke]) -> list[list[Setpoint]]:
     """Each stroke's setpoints, from its own rest pose (postrecovery) round to it again."""
     out = []
     for s in specs:
-        t = s.table(crossings=(), success_rate=0.0, rollouts=0, noise="")
-        out.append(program_setpoints(t.segments(t.pose("postrecovery"))))
+        out.append(program_setpoints(s.segments(s.pose("postrecovery"))))
     return out
 
 
-def check_rest(engine: RolloutEngine, specs: list[StrokeSpec]) -> None:
+def check_rest(engine: RolloutEngine, specs: list[Stroke]) -> None:
     """Rollouts start with the arm at the engine's rest pose; a stroke must start there too."""
     for s in specs:
         if not np.allclose(s.waypoints["postrecovery"], engine.rest, atol=1e-9):
@@ -100,7 +72,7 @@ def versions() -> dict[str, str]:
 
 def measure(
     engine: RolloutEngine,
-    specs: list[StrokeSpec],
+    specs: list[Stroke],
     noise: str,
     rollouts: int,
     seed: int,
@@ -116,7 +88,7 @@ def measure(
         speed = r.speed[np.isfinite(r.speed)]
         contact = r.contact_t[np.isfinite(r.contact_t)]
         tables.append(
-            s.table(
+            s.measured(
                 crossings=crossings_of(r),
                 success_rate=float(np.mean(r.outcome == SCORED)),
                 rollouts=rollouts,

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from batter.strokes.table import StrokeTable, default_dir, load_dir
 from batter.world.challenges import CHALLENGES
-from stroke_search.engine.measure import StrokeSpec, measure
+from stroke_search.engine.measure import measure
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.hand import HAND_DIR, hand_engine, hand_specs
@@ -53,7 +53,7 @@ def measure_baselines(
     tables = [t for t in tables if abs(t.pose("postrecovery") - engine.rest).max() < 1e-9]
     if tables:
         t = nearest(tables, target_y, f"search_{target}")
-        spec = StrokeSpec(t.name, t.waypoints, t.frames, t.kind, t.target_y)
+        spec = t.stroke()
         _, (r,) = measure(engine, [spec], noise, rollouts, seed)
         shipped = (t.name, r)
     return Baselines(hand, near, shipped)

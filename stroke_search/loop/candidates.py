@@ -27,9 +27,9 @@ import numpy as np
 import pinocchio as pin
 
 from batter.strokes.motion import frames_for_move
+from batter.strokes.table import Stroke
 from batter.world import tx90l
 from batter.world.model import BALL_RADIUS, BALL_REST_Z, BALL_START, CONTROL_DT
-from stroke_search.engine.measure import StrokeSpec
 from stroke_search.loop.ik import BAT_HALF, PaddleIK, paddle_frame
 
 BALL_REST = np.array([BALL_START[0], BALL_START[1], BALL_REST_Z])
@@ -86,7 +86,7 @@ class Candidate:
     """The outcome of turning parameters into a stroke."""
 
     params: StrokeParams
-    spec: StrokeSpec | None
+    spec: Stroke | None
     """None when infeasible."""
     reason: str = ""
     ik_seconds: float = 0.0
@@ -181,5 +181,5 @@ class CandidateBuilder:
             "prerecovery": [float(v) for v in prerec],
             "postrecovery": [float(v) for v in rest],
         }
-        spec = StrokeSpec(name, waypoints, frames, kind="searched", target_y=target_y)
+        spec = Stroke(name, waypoints, frames, kind="searched", target_y=target_y)
         return Candidate(p, spec, "", seconds, solves)

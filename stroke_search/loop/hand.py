@@ -8,9 +8,8 @@ from the original's figures.
 
 from __future__ import annotations
 
-from batter.strokes.table import DEFAULT_DIR
+from batter.strokes.table import DEFAULT_DIR, Stroke
 from batter.world import tx90l
-from stroke_search.engine.measure import StrokeSpec
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.hand_tuned import FRAMES, HAND_TUNED, hand_waypoints
@@ -24,8 +23,7 @@ def hand_engine(noise: str = "default") -> RolloutEngine:
     return RolloutEngine(rest=tx90l.HOME, ground=get_preset(noise).has_ground)
 
 
-def hand_specs() -> list[StrokeSpec]:
+def hand_specs() -> list[Stroke]:
     return [
-        StrokeSpec(f"hand_{n}", hand_waypoints(n), dict(FRAMES), kind="hand-tuned")
-        for n in HAND_TUNED
+        Stroke(f"hand_{n}", hand_waypoints(n), dict(FRAMES), kind="hand-tuned") for n in HAND_TUNED
     ]

@@ -11,20 +11,22 @@ import dataclasses
 import numpy as np
 
 from batter.strokes.motion import frames_for_move
-from batter.strokes.table import StrokeTable
-from stroke_search.engine.measure import StrokeSpec, measure
+from batter.strokes.table import Stroke, StrokeTable
+from stroke_search.engine.measure import measure
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.cost import stroke_cost
 
 
-def moved(table: StrokeTable, rest: np.ndarray) -> StrokeSpec:
+def moved(table: Stroke, rest: np.ndarray) -> Stroke:
+    """``table``'s swing from and back to ``rest``: the moves there get frame counts of their
+    own; everything else (its hold included) stays."""
     w = dict(table.waypoints)
     w["postrecovery"] = [float(v) for v in rest]
     f = dict(table.frames)
     f["pre_stroke"] = frames_for_move(rest, table.pose("prestroke"))
     f["recover"] = frames_for_move(table.pose("prerecovery"), rest)
-    return StrokeSpec(table.name, w, f, table.kind, table.target_y)
+    return dataclasses.replace(table.stroke(), waypoints=w, frames=f)
 
 
 def remeasure(

@@ -14,8 +14,8 @@ import optuna
 from optuna.trial import TrialState
 
 from batter.base.errors import BatterError
-from batter.strokes.table import StrokeTable, save
-from stroke_search.engine.measure import StrokeSpec, measure, programs
+from batter.strokes.table import Stroke, StrokeTable, save
+from stroke_search.engine.measure import measure, programs
 from stroke_search.engine.noise import Perturbation, get_preset
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
@@ -220,13 +220,13 @@ def _evaluate(
     plan: list[int],
     target_y: float,
     weights: CostWeights | None,
-) -> list[tuple[optuna.Trial, StrokeSpec, RolloutResult, bool]]:
+) -> list[tuple[optuna.Trial, Stroke, RolloutResult, bool]]:
     """Roll a batch out stage by stage (``plan``: cumulative rollout counts); after every stage
     but the last, report each trial's figures to the study's pruner, which may stop it. Each
     entry: the trial, its stroke, the rollouts it ran, and whether the pruner stopped it."""
     live = [(t, c.spec) for t, c in batch if c.spec is not None]
     parts: dict[int, list[RolloutResult]] = {t.number: [] for t, _ in live}
-    out: list[tuple[optuna.Trial, StrokeSpec, RolloutResult, bool]] = []
+    out: list[tuple[optuna.Trial, Stroke, RolloutResult, bool]] = []
     lo = 0
     for k, hi in enumerate(plan):
         specs = [s for _, s in live]
@@ -295,7 +295,7 @@ def _measure_top(
     if not done:
         return [], [], [], 0
     searched = [
-        StrokeSpec(
+        Stroke(
             f"search_{cfg.target}_t{t.number}",
             t.user_attrs["waypoints"],
             {k: int(v) for k, v in t.user_attrs["frames"].items()},
@@ -304,10 +304,7 @@ def _measure_top(
         )
         for t in done
     ]
-    specs = [
-        moved(s.table(crossings=(), success_rate=0.0, rollouts=0, noise=""), engine.rest)
-        for s in searched
-    ]
+    specs = [moved(s, engine.rest) for s in searched]
     rollouts = cfg.rollouts if quick else max(cfg.eval_rollouts, cfg.rollouts)
     provenance = {
         "search": cfg.to_json(),

@@ -8,8 +8,9 @@ import mujoco
 import numpy as np
 
 from batter.base.atomic import save_npz
+from batter.strokes.table import Stroke
 from batter.world.model import CONTROL_DT
-from stroke_search.engine.measure import StrokeSpec, programs
+from stroke_search.engine.measure import programs
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.scenes import setpoints_to_ctrl
@@ -78,7 +79,7 @@ def load_results(path: Path) -> dict[str, list[tuple[str, RolloutResult]]]:
     return groups
 
 
-def replay_qpos(engine: RolloutEngine, spec: StrokeSpec, seconds: float = 2.5) -> np.ndarray:
+def replay_qpos(engine: RolloutEngine, spec: Stroke, seconds: float = 2.5) -> np.ndarray:
     """The nominal world's qpos at every control step of a stroke played from the snapshot."""
     m = engine.model
     d = mujoco.MjData(m)

@@ -18,7 +18,7 @@ import numpy as np
 from batter.base.atomic import write_json
 from batter.base.htmlpage import write_page
 from batter.strokes.table import StrokeTable, load_dir
-from stroke_search.engine.measure import StrokeSpec, measure
+from stroke_search.engine.measure import measure
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
@@ -61,7 +61,7 @@ def measure_sets(
     out = []
     for name, tables in sets:
         rest = tables[0].pose("postrecovery")
-        specs = [StrokeSpec(t.name, t.waypoints, t.frames, t.kind, t.target_y) for t in tables]
+        specs = [t.stroke() for t in tables]
         engine = RolloutEngine(rest=rest, ground=get_preset(noise).has_ground)
         out.append((name, tables, measure(engine, specs, noise, rollouts, seed)[1]))
     return out
