@@ -13,7 +13,8 @@ from batter.strokes.table import DEFAULT_DIR, load
 from batter.world import tx90l
 from stroke_search.commands.search import main
 
-TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet"]
+# Eight trials find nothing playable by chance; started from the shipped strokes they do.
+TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet", "--warm-start", str(DEFAULT_DIR)]
 
 
 def search_cmd(*args):
@@ -95,7 +96,7 @@ def test_resume_refuses_conflicts_writing_nothing_and_continues_matching_ones(ti
     assert r.returncode == 2 and "--resume" in r.stderr and digest(tiny_run) == before
     # Matching arguments (or none) continue the same study.
     r = subprocess.run(
-        search_cmd("--out", str(tiny_run), "--resume", "--trials", "12", "--quiet"),
+        search_cmd("--out", str(tiny_run), "--resume", "--trials", "12"),
         capture_output=True,
         text=True,
         timeout=300,

@@ -33,7 +33,7 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any, NoReturn
 
-from batter.base.errors import BatterError
+from batter.base.errors import OutputError
 
 STALE_AFTER = 60.0
 """A temporary untouched this long whose creating process is gone is litter (s)."""
@@ -159,7 +159,7 @@ class Replacement:
                 self.target = Path(os.path.realpath(self.path))
             st = _stat(self.target)
             if st is not None and stat.S_ISDIR(st.st_mode):
-                raise BatterError(f"cannot write {self.path}: it is a directory")
+                raise OutputError(f"cannot write {self.path}: it is a directory")
             self.direct = st is not None and not stat.S_ISREG(st.st_mode)
             self.mode = new_file_mode() if st is None else stat.S_IMODE(st.st_mode)
             if self.direct:
@@ -183,7 +183,7 @@ class Replacement:
             yield
         except OSError as e:
             own = (self.path, self.target, getattr(self, "tmp", self.path))
-            raise BatterError(f"cannot write {self.path}: {_reason(e, *own)}") from None
+            raise OutputError(f"cannot write {self.path}: {_reason(e, *own)}") from None
 
     def commit(self) -> None:
         if self.direct:
@@ -242,7 +242,7 @@ def write_json(path: Path | str, data: object, *, strict: bool = True, indent: i
     try:
         text = json.dumps(data, indent=indent, allow_nan=not strict) + "\n"
     except ValueError as e:
-        raise BatterError(f"cannot write {path}: {e}") from None
+        raise OutputError(f"cannot write {path}: {e}") from None
     write_text(path, text)
 
 
@@ -283,7 +283,7 @@ def check_output(
     path = Path(path)
 
     def refuse(why: str) -> NoReturn:
-        raise BatterError(f"cannot write {what} {path}: {why}")
+        raise OutputError(f"cannot write {what} {path}: {why}")
 
     if formats is not None:
         suffix = path.suffix.lower()

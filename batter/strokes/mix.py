@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from batter.base.errors import BatterError
+from batter.base.errors import StrokeSetError
 from batter.strokes.table import StrokeTable, load
 from batter.world import tx90l
 
@@ -51,11 +51,11 @@ def _source_files(source: Path) -> list[Path]:
     if source.is_dir():
         files = sorted(p for p in source.glob("*.json") if p.is_file())
         if not files:
-            raise BatterError(f"no stroke tables (*.json) in {source}")
+            raise StrokeSetError(f"no stroke tables (*.json) in {source}")
         return files
     if source.exists():
         return [source]
-    raise BatterError(f"stroke directory or table {source} does not exist")
+    raise StrokeSetError(f"stroke directory or table {source} does not exist")
 
 
 def _same_target(a: StrokeTable, b: StrokeTable) -> bool:
@@ -65,7 +65,7 @@ def _same_target(a: StrokeTable, b: StrokeTable) -> bool:
 def load_set(sources: list[Path]) -> StrokeSet:
     """The mix of ``sources`` (stroke directories or table files), later ones first."""
     if not sources:
-        raise BatterError("no stroke sources given")
+        raise StrokeSetError("no stroke sources given")
     entries: list[LoadedTable] = []
     replaced: list[str] = []
     for source in sources:
@@ -73,7 +73,7 @@ def load_set(sources: list[Path]) -> StrokeSet:
         for path in _source_files(Path(source)):
             t = load(path)
             if t.name in mine:
-                raise BatterError(
+                raise StrokeSetError(
                     f"two stroke tables named {t.name!r}: {mine[t.name].path} and {path}"
                 )
             mine[t.name] = LoadedTable(t, path)
@@ -105,7 +105,7 @@ def check_rest(entries: list[LoadedTable]) -> None:
                 if rest in ("READY", "HOME")
                 else "batter-remeasure with the others' --rest"
             )
-            raise BatterError(
+            raise StrokeSetError(
                 f"{e.path} rests in {pose_name(p)}, the other strokes in {rest}; the robot "
                 f"waits in one pose. Re-measure it from there: {fix}"
             )

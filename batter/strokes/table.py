@@ -26,7 +26,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from batter.base.atomic import write_text
-from batter.base.errors import BatterError
+from batter.base.errors import TableError
 from batter.strokes.motion import Segment
 from batter.world import tx90l
 from batter.world.model import CONTROL_DT, LINES_X, SCORING_BOX
@@ -174,7 +174,7 @@ class StrokeTable(Stroke):
         for c in self.crossings:
             if abs(c.x - x) < 1e-9:
                 return c
-        raise BatterError(f"stroke {self.name!r} has no crossing at x = {x}")
+        raise TableError(f"stroke {self.name!r} has no crossing at x = {x}")
 
     def to_json(self) -> dict[str, Any]:
         """The table as JSON values; what was not measured (NaN) is None."""
@@ -341,7 +341,7 @@ def validate(data: Any, source: str) -> StrokeTable:
     try:
         return _table(data)
     except _Bad as e:
-        raise BatterError(f"malformed stroke table {source}: {e}") from None
+        raise TableError(f"malformed stroke table {source}: {e}") from None
 
 
 def _reject_constant(name: str) -> NoReturn:
@@ -354,20 +354,20 @@ def _read(path: Path) -> bytes:
         # O_NONBLOCK: opening a FIFO must not wait for a writer before it can be refused.
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
-        raise BatterError(f"no stroke table at {path}") from None
+        raise TableError(f"no stroke table at {path}") from None
     except OSError as e:
-        raise BatterError(f"cannot read stroke table {path}: {e.strerror or e}") from None
+        raise TableError(f"cannot read stroke table {path}: {e.strerror or e}") from None
     try:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise BatterError(f"stroke table {path} is not a regular file")
+            raise TableError(f"stroke table {path} is not a regular file")
         with os.fdopen(fd, "rb", closefd=False) as f:
             data = f.read(MAX_TABLE_BYTES + 1)
     except OSError as e:
-        raise BatterError(f"cannot read stroke table {path}: {e.strerror or e}") from None
+        raise TableError(f"cannot read stroke table {path}: {e.strerror or e}") from None
     finally:
         os.close(fd)
     if len(data) > MAX_TABLE_BYTES:
-        raise BatterError(f"stroke table {path} is over {MAX_TABLE_BYTES} bytes")
+        raise TableError(f"stroke table {path} is over {MAX_TABLE_BYTES} bytes")
     return data
 
 
@@ -376,7 +376,7 @@ def load(path: Path) -> StrokeTable:
     try:
         data = json.loads(raw.decode("utf-8"), parse_constant=_reject_constant)
     except (ValueError, RecursionError) as e:  # ValueError: bad JSON, bad UTF-8, NaN
-        raise BatterError(f"malformed stroke table {path}: {e}") from None
+        raise TableError(f"malformed stroke table {path}: {e}") from None
     return validate(data, str(path))
 
 
@@ -391,18 +391,18 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
     """Every stroke table (``*.json``) directly in ``directory``, sorted by name."""
     d = Path(directory)
     if not d.is_dir():
-        raise BatterError(f"stroke directory {d} does not exist")
+        raise TableError(f"stroke directory {d} does not exist")
     tables = [load(p) for p in sorted(d.glob("*.json"))]
     if not tables:
-        raise BatterError(f"no stroke tables (*.json) in {d}")
+        raise TableError(f"no stroke tables (*.json) in {d}")
     names = [t.name for t in tables]
     if len(set(names)) != len(names):
-        raise BatterError(f"stroke directory {d} has two tables with one name")
+        raise TableError(f"stroke directory {d} has two tables with one name")
     rest = tables[0].pose("postrecovery")
     for t in tables[1:]:
         if not np.allclose(t.pose("postrecovery"), rest, atol=1e-6):
             # The robot waits in one rest pose; each table's timing assumes it starts there.
-            raise BatterError(
+            raise TableError(
                 f"stroke tables in {d} rest in different poses ({tables[0].name} and {t.name})"
             )
     return tables
@@ -416,7 +416,7 @@ def save(table: StrokeTable, path: Path) -> None:
         _table(data)
         text = json.dumps(data, indent=2, allow_nan=False) + "\n"
     except _Bad as e:
-        raise BatterError(f"cannot write stroke table {path}: {e}") from None
+        raise TableError(f"cannot write stroke table {path}: {e}") from None
     except (TypeError, ValueError) as e:  # in the free-form provenance
-        raise BatterError(f"cannot write stroke table {path}: {e}") from None
+        raise TableError(f"cannot write stroke table {path}: {e}") from None
     write_text(path, text)

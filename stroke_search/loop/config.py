@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from batter.base.errors import BatterError, choose
+from batter.base.errors import BatterError, OutOfRange, choose
 from batter.world import tx90l
 from stroke_search.engine.noise import PRESETS
 from stroke_search.loop.pruning import PRUNERS
@@ -49,21 +49,6 @@ STUDY_FIELDS = (
 """Fields that define a study: a resumed run must agree with its first run on each of them.
 The trial budget and the batch size may change on resume."""
 
-FLAGS = {
-    "target": "--target",
-    "target_y": "--target",
-    "rollouts": "--rollouts",
-    "noise": "--noise",
-    "sampler": "--sampler",
-    "seed": "--seed",
-    "rest": "--rest",
-    "storage": "--storage",
-    "warm_start": "--warm-start",
-    "trials": "--trials",
-    "batch": "--batch",
-    "pruner": "--pruner",
-}
-
 
 @dataclass(frozen=True)
 class SearchConfig:
@@ -100,11 +85,11 @@ class SearchConfig:
             ("top_k", self.top_k, 100),
         ):
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
-                raise BatterError(f"{FLAGS.get(name, name)} {value!r} must be within 1..{hi}")
+                raise OutOfRange(f"{name} {value!r} must be within 1..{hi}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
-            raise BatterError(f"--seed {self.seed!r} must be an integer")
+            raise OutOfRange(f"seed {self.seed!r} must be an integer")
         if not 0 <= self.seed <= MAX_SEED:
-            raise BatterError(f"--seed {self.seed} must be within 0..{MAX_SEED}")
+            raise OutOfRange(f"seed {self.seed} must be within 0..{MAX_SEED}")
         if not math.isfinite(self.target_y):
             raise BatterError(f"target y {self.target_y} is not finite")
         choose("noise preset", self.noise, PRESETS)
@@ -143,15 +128,15 @@ class SearchConfig:
         except (KeyError, TypeError, ValueError, AttributeError) as e:
             raise BatterError(f"{source} is not a readable search config: {e}") from None
 
-    def conflicts(self, other: SearchConfig) -> list[str]:
-        """The study-defining settings in which ``other`` differs from this config."""
+    def conflicts(self, other: SearchConfig) -> list[tuple[str, str, str]]:
+        """The study-defining settings in which ``other`` differs from this config:
+        (setting, other's value, this one's), shown as text."""
         out = []
         for name in STUDY_FIELDS:
             a, b = getattr(self, name), getattr(other, name)
-            if a != b and name != "target_y":
-                out.append(f"{FLAGS.get(name, name)} {_show(b)} (the run has {_show(a)})")
-            elif name == "target_y" and a != b and self.target == other.target:
-                out.append(f"--target y {b!r} (the run has {a!r})")
+            if a == b or (name == "target_y" and self.target != other.target):
+                continue  # a target's y differs with its name, said once
+            out.append((name, _show(b), _show(a)))
         return out
 
 

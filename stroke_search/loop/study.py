@@ -8,7 +8,7 @@ from pathlib import Path
 import optuna
 from optuna.distributions import FloatDistribution, IntDistribution
 
-from batter.base.errors import BatterError, choose
+from batter.base.errors import StorageError, choose
 from stroke_search.loop.candidates import FRAMES_RANGE, RANGES
 
 SAMPLERS = ("tpe", "cmaes", "random")
@@ -31,7 +31,7 @@ def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampl
         try:
             import cmaes  # noqa: F401
         except ImportError:
-            raise BatterError(
+            raise StorageError(
                 "sampler cmaes needs the 'cmaes' package: pip install cmaes"
             ) from None
         return optuna.samplers.CmaEsSampler(
@@ -59,16 +59,16 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
             backend = JournalFileBackend(str(path))
             return optuna.storages.JournalStorage(backend)
         except OSError as e:
-            raise BatterError(f"cannot open journal {path}: {e.strerror or e}") from None
+            raise StorageError(f"cannot open journal {path}: {e.strerror or e}") from None
         except ValueError as e:  # optuna's "Invalid log format": not a journal
-            raise BatterError(f"journal {path} is not a readable study journal: {e}") from None
+            raise StorageError(f"journal {path} is not a readable study journal: {e}") from None
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
-        raise BatterError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
+        raise StorageError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
     if url.startswith("postgresql"):
         try:
             import psycopg  # noqa: F401  (SQLAlchemy's default driver for postgresql://)
         except ImportError:
-            raise BatterError(
+            raise StorageError(
                 "a PostgreSQL storage needs the psycopg driver: pip install -e '.[postgres]'"
             ) from None
     last: Exception | None = None
@@ -82,7 +82,7 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
                 break
             time.sleep(0.2 * (attempt + 1))
     first = str(last).strip().splitlines()[0] if last and str(last).strip() else type(last).__name__
-    raise BatterError(f"cannot open storage {url}: {first}")
+    raise StorageError(f"cannot open storage {url}: {first}")
 
 
 def open_study(
@@ -102,6 +102,6 @@ def open_study(
             load_if_exists=resume,
         )
     except optuna.exceptions.DuplicatedStudyError:
-        raise BatterError(
+        raise StorageError(
             f"study {name!r} already exists in this storage; pass --resume to continue it"
         ) from None

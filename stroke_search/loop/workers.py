@@ -32,7 +32,7 @@ import optuna
 from optuna.storages.journal import JournalFileSymlinkLock
 from optuna.trial import TrialState
 
-from batter.base.errors import BatterError
+from batter.base.errors import StorageError
 
 COUNTED = (TrialState.COMPLETE, TrialState.PRUNED)
 """States of a finished trial that uses up the budget."""
@@ -145,7 +145,7 @@ def repair_journal(path: Path) -> bool:
         return False
     lock = JournalFileSymlinkLock(str(path))
     if not lock.acquire():
-        raise BatterError(f"cannot lock journal {path}")
+        raise StorageError(f"cannot lock journal {path}")
     try:
         with open(path, "rb+") as f:
             f.seek(-1, os.SEEK_END)
