@@ -10,20 +10,25 @@ name, so this command knows neither the optimizer nor the robot until a folder a
 
 from __future__ import annotations
 
+import zipfile
 from importlib import import_module
 from pathlib import Path
 
+from batter.base.atomic import check_output
 from batter.base.cli import ArgumentParser, run
 from batter.base.errors import BatterError
 
 PROG = "batter-report"
 BUILDERS = (
     ("set.json", "stroke_search.reports.set_report", "rebuild_set_report"),
-    ("summary.json", "stroke_search.reports.search_report", "build_search_report"),
+    ("config.json", "stroke_search.reports.search_report", "build_search_report"),
     ("play.json", "batter.play.play_report", "build_play_report"),
     ("games.json", "batter.play.games_report", "rebuild_games_report"),
 )
 """The file that marks a kind of run folder, and the function that builds its report."""
+DAMAGE = (ValueError, KeyError, TypeError, IndexError, EOFError, zipfile.BadZipFile)
+"""What reading a damaged file raises (truncated JSON or NPZ, fields missing or of the wrong
+kind): the builders read only files on disk, so these mean a damaged folder."""
 
 
 def report(argv: list[str] | None) -> int:
@@ -43,14 +48,27 @@ def report(argv: list[str] | None) -> int:
         raise BatterError("give a run folder, or --shipped")
     if not d.is_dir():
         raise BatterError(f"{d} is not a directory")
+    if (d / "index.html").is_file() and (d / "summary.json").is_file():
+        raise BatterError(
+            f"{d} is a report, not a run folder; the shipped strokes' report is rebuilt with "
+            "batter-report --shipped"
+        )
     for marker, module, name in BUILDERS:
         if (d / marker).is_file():
-            page = getattr(import_module(module), name)(d)
+            if marker == "config.json" and not (d / "summary.json").is_file():
+                raise BatterError(f"{d} holds a search that wrote no summary.json yet")
+            out = d / "report" if marker != "play.json" else d
+            check_output(out, "the report", directory=True)
+            try:
+                page = getattr(import_module(module), name)(d)
+            except DAMAGE as e:
+                raise BatterError(
+                    f"{d} is damaged ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}); "
+                    "run what made it again"
+                ) from None
             print(f"wrote {page}")
             return 0
-    raise BatterError(
-        f"{d} holds no report's data: neither a search ({', '.join(m for m, _, _ in BUILDERS)})"
-    )
+    raise BatterError(f"{d} holds no run: none of {', '.join(m for m, _, _ in BUILDERS)} is in it")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -55,7 +56,9 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
         path = run_dir / JOURNAL_NAME
         try:
             run_dir.mkdir(parents=True, exist_ok=True)
-            repair_journal(path)  # a worker killed mid-append leaves a torn last line
+            cut = repair_journal(path)  # a worker killed mid-append leaves a torn last line
+            if cut:
+                print(f"note: cut {cut} damaged lines off the end of {path}", file=sys.stderr)
             backend = JournalFileBackend(str(path))
             return optuna.storages.JournalStorage(backend)
         except OSError as e:

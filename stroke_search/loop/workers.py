@@ -24,12 +24,17 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import json
 import os
 import socket
+import uuid
 from pathlib import Path
 
 import optuna
 from optuna.storages.journal import JournalFileSymlinkLock
+
+# The journal is Optuna's format; its operation codes are defined with its storage.
+from optuna.storages.journal._storage import JournalOperation
 from optuna.trial import TrialState
 
 from batter.base.errors import StorageError
@@ -47,11 +52,30 @@ WAIT_POLL = 1.0
 MAX_FAILURES = 50
 """Diverged trials one worker replaces before it gives up on the study (trials)."""
 WORKER = "worker"
+JOURNAL_OPS = frozenset(int(op) for op in JournalOperation)
+"""Operation codes a journal line may hold."""
 REASON = "reason"
 
 
+_TOKEN = uuid.uuid4().hex
+"""This process's own name: a pid is reused (a container's first process is always pid 1),
+a token never."""
+
+
+def _start_time(pid: int) -> int | None:
+    """When process ``pid`` started, in clock ticks since boot (Linux); None if unknown. A
+    process that has a dead worker's pid but another start time is another process."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    fields = stat[stat.rfind(")") + 2 :].split()  # the name may hold spaces and parentheses
+    return int(fields[19]) if len(fields) > 19 else None
+
+
 def this_worker() -> dict[str, object]:
-    return {"host": socket.gethostname(), "pid": os.getpid()}
+    pid = os.getpid()
+    return {"host": socket.gethostname(), "pid": pid, "token": _TOKEN, "started": _start_time(pid)}
 
 
 def _alive(pid: int) -> bool:
@@ -71,11 +95,15 @@ def is_stale(trial: optuna.trial.FrozenTrial, now: datetime.datetime | None = No
     me = this_worker()
     owner = trial.user_attrs.get(WORKER)
     if isinstance(owner, dict) and owner.get("host") == me["host"]:
+        if owner.get("token") == me["token"]:
+            return False  # this very process's
         pid = owner.get("pid")
-        if pid == me["pid"]:
-            return False
-        if isinstance(pid, int) and not _alive(pid):
-            return True
+        if isinstance(pid, int):
+            if pid == me["pid"] or not _alive(pid):
+                return True  # gone, or its pid is this process's now
+            started = owner.get("started")
+            if started is not None and _start_time(pid) not in (None, started):
+                return True  # its pid belongs to another process now
     start = trial.datetime_start
     if start is None:
         return False
@@ -139,23 +167,44 @@ class BudgetReached:
         return self.reached
 
 
-def repair_journal(path: Path) -> bool:
-    """Cut a torn last line off a journal file, under its lock; whether one was cut."""
-    if not path.exists() or path.stat().st_size == 0:
+def _journal_line_ok(line: bytes) -> bool:
+    """Whether one journal line is an operation Optuna can replay."""
+    try:
+        op = json.loads(line)
+    except ValueError:
         return False
+    return isinstance(op, dict) and op.get("op_code") in JOURNAL_OPS and "worker_id" in op
+
+
+def repair_journal(path: Path) -> int:
+    """Cut damaged lines off the end of a journal file, under its lock: a torn last line (a
+    worker killed mid-append), or lines that are not operations Optuna knows. Returns how many
+    were cut. Damage followed by good lines is not repairable (what came after may depend on
+    what was lost): that is a StorageError."""
+    if not path.exists() or path.stat().st_size == 0:
+        return 0
     lock = JournalFileSymlinkLock(str(path))
     if not lock.acquire():
         raise StorageError(f"cannot lock journal {path}")
     try:
         with open(path, "rb+") as f:
-            f.seek(-1, os.SEEK_END)
-            if f.read(1) == b"\n":
-                return False
-            f.seek(0)
             data = f.read()
-            f.truncate(data.rfind(b"\n") + 1)
+            lines = data.split(b"\n")
+            torn = lines.pop()  # after the last newline: empty unless the last line is torn
+            bad = [i for i, line in enumerate(lines) if not _journal_line_ok(line)]
+            if not bad and not torn:
+                return 0
+            first = bad[0] if bad else len(lines)
+            if any(i > first and i not in bad for i in range(len(lines))):
+                raise StorageError(
+                    f"journal {path} is damaged at line {first + 1} and goes on after it; it "
+                    "cannot be repaired safely: move it aside and start the study anew"
+                )
+            keep = b"".join(line + b"\n" for line in lines[:first])
+            f.seek(0)
+            f.truncate(len(keep))
             f.flush()
             os.fsync(f.fileno())
-        return True
+        return len(lines) - first + (1 if torn else 0)
     finally:
         lock.release()
