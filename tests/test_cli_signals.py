@@ -13,6 +13,8 @@ import pytest
 from batter.base.cli import EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, run
 from batter.base.errors import BatterError
 
+ROOT = Path(__file__).resolve().parent.parent
+
 # What the installed batter-play runs (pyproject's [project.scripts]), without depending on the
 # scripts having been regenerated.
 PLAY = [sys.executable, "-c", "import sys; from batter.play.entry import main; sys.exit(main())"]
@@ -74,7 +76,7 @@ def test_ctrl_c_while_the_program_is_imported_is_one_line(tmp_path, monkeypatch,
 def test_the_commands_are_the_thin_entry_points():
     import tomllib
 
-    scripts = tomllib.loads(Path("pyproject.toml").read_text())["project"]["scripts"]
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
     entry = {
         "batter-play": "batter.play.entry",
         "batter-search": "stroke_search.entry",

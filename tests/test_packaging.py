@@ -1,0 +1,104 @@
+"""The wheel plays: the shipped strokes are package data, and an installed (not editable)
+batter-play scores from any folder as the checkout does."""
+
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_every_package_is_listed_for_the_wheel():
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {
+        ".".join(p.parent.relative_to(ROOT).parts)
+        for top in ("batter", "stroke_search")
+        for p in (ROOT / top).rglob("__init__.py")
+    }
+    assert found | {"batter.strokes.shipped"} == listed
+
+
+@pytest.mark.slow
+def test_an_installed_wheel_plays_from_another_folder(tmp_path):
+    # Built from a copy: a build writes build/ and *.egg-info beside its sources.
+    src = tmp_path / "src"
+    shutil.copytree(
+        ROOT,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "build", "*.egg-info", "__pycache__", "runs"
+        ),
+    )
+    wheels = tmp_path / "wheels"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "-q",
+            "--no-deps",
+            str(src),
+            "-w",
+            str(wheels),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    (wheel,) = wheels.glob("robot_batter-*.whl")
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    py = venv / "bin" / "python"
+    # The dependencies come from this interpreter's site-packages (a path, not its .pth files:
+    # the checkout's editable finder stays out); the project itself only from the wheel.
+    site = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    Path(site, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    where = subprocess.run(
+        [
+            str(py),
+            "-c",
+            "import batter, batter.strokes.table as t; print(batter.__file__); print(t.DEFAULT_DIR)",
+        ],
+        cwd=elsewhere,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.split()
+    assert all(str(venv) in w for w in where), where  # the wheel's own files, not the checkout's
+    assert len(list(Path(where[1]).glob("*.json"))) >= 7
+    installed = subprocess.run(
+        [str(venv / "bin" / "batter-play"), "--level", "hard", "--quiet"],
+        cwd=elsewhere,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    editable = subprocess.run(
+        [sys.executable, "-m", "batter.play", "--level", "hard", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert installed.returncode == 0, installed.stderr
+    assert installed.stdout == editable.stdout and installed.stdout.startswith("score: ")
