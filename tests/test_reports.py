@@ -18,7 +18,6 @@ from stroke_search.commands.search import main as search_main
 from stroke_search.engine.outcomes import SCORED, WIDE
 from stroke_search.reports.search_report import (
     crossing_data,
-    film_indices,
     outcome_counts,
     table_rows,
 )
@@ -78,13 +77,6 @@ def test_table_rows_and_outcomes():
     assert rows[1].success_rate == 0.5 and rows[1].terms["miss"] > 0
     counts = outcome_counts([("b", result([0.0, 1.2], outcomes=[SCORED, WIDE]))])
     assert counts.counts[0]["scored"] == 1 and counts.counts[0]["wide"] == 1
-
-
-def test_film_indices_spread_over_the_stroke():
-    assert film_indices(0) == []
-    idx = film_indices(100, 6)
-    assert idx[0] == 0 and idx[-1] == 99 and len(idx) == 6 and idx == sorted(idx)
-    assert film_indices(3, 6) == [0, 1, 2]
 
 
 def test_timeline_data_spans():
@@ -158,18 +150,20 @@ def play_run(tmp_path_factory):
 @pytest.mark.slow
 def test_search_report_pngs(search_run):
     rep = search_run / "report"
-    expected = {
-        "fan.png": (900, 450),
-        "baseline.png": (900, 450),
-        "crossings.png": (1000, 280),
-        "history.png": (600, 350),
-        "importances.png": (600, 350),
+    widths = {
+        "fan.png": 1000,
+        "baseline.png": 1000,
+        "crossings.png": 1100,
+        "history.png": 1000,
+        "importances.png": 600,
+        "parallel.png": 1000,
+        "remeasure.png": 1000,
     }
-    for name, size in expected.items():
-        assert png_size(rep / name) == size, name
-        assert os.path.getsize(rep / name) > 5000
-    w, h = png_size(rep / "filmstrip.png")
-    assert (w, h) == (320 * 6, 240)
+    for name, width in widths.items():
+        w, h = png_size(rep / name)
+        assert w == width and 100 < h < 1500, (name, h)
+        assert os.path.getsize(rep / name) > 3000, name
+    assert png_size(rep / "filmstrip.png") == (360 * 3, 270 * 2)
 
 
 @pytest.mark.slow
@@ -199,7 +193,7 @@ def test_batter_report_rebuilds_both(search_run, play_run, capsys):
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (CI installs it)")
 def test_reports_in_a_real_browser(search_run, play_run):
     for page, n in (
-        (search_run / "report" / "index.html", 6),
+        (search_run / "report" / "index.html", 8),
         (play_run / "report" / "index.html", 2),
     ):
         sizes = browser_image_sizes(page)

@@ -243,7 +243,7 @@ class Outcome:
 
 def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     cfg = job.cfg
-    if cfg.resume and job.folder.config.is_file():
+    if cfg.resume and job.folder.config.is_file() and not quiet:
         print(f"{label}resuming study {cfg.study_name} in {job.folder.root}", file=sys.stderr)
     write_json(job.folder.config, cfg.to_json())
     start = time.perf_counter()
@@ -263,7 +263,7 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     result = run_search(cfg, progress)
     if tty and not quiet:
         print(file=sys.stderr)
-    if cfg.resume:
+    if cfg.resume and not quiet:
         print(
             f"{label}study {cfg.study_name}: {len(result.study.trials)} trials done",
             file=sys.stderr,
@@ -274,14 +274,17 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
             no_stroke_message(result.study, cfg.target, cfg.target_y, result.unplayable)
         )
     verdict, baselines = judge_winner(cfg, result) if result.winner is not None else (None, None)
-    written = write_outputs(cfg, result, verdict.to_json() if verdict else None)
+    written = write_outputs(cfg, result, verdict)
     if result.winner is not None:
         draw_fan(
-            fan_data([result.winner.name], result.top_results[:1]),
-            cfg.out / "winner_paths.png",
-            f"{result.winner.name}: {result.winner.rollouts} noisy rollouts ({cfg.noise})",
+            fan_data(
+                [result.winner.name], result.top_results[:1], targets=[cfg.target_y], winner=0
+            ),
+            job.folder.winner_paths,
+            f"{result.winner.name}: {result.winner.rollouts} noisy rollouts ({cfg.noise}) "
+            f"from {PLAY_REST.upper()}",
         )
-        written.append(cfg.out / "winner_paths.png")
+        written.append(job.folder.winner_paths)
         assert baselines is not None
         written.extend(save_artifacts(cfg, result, baselines))
         written.append(build_search_report(cfg.out))
@@ -389,7 +392,7 @@ def finish_set(root: RunFolder, outcomes: list[tuple[Job, Outcome]], quiet: bool
     if not quiet:
         print(f"wrote {root.strokes}/ ({len(winners)} tables)")
         print(f"wrote {page}")
-    print(f"play it: batter-play --level hard --strokes {root.strokes}")
+        print(f"play it: batter-play --level hard --strokes {root.strokes}")
 
 
 def main(argv: list[str] | None = None) -> int:

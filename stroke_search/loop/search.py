@@ -26,9 +26,10 @@ from stroke_search.loop.cost import CostTerms, CostWeights, rollout_costs, strok
 from stroke_search.loop.interrupt import GentleStop
 from stroke_search.loop.pruning import make_pruner, stages
 from stroke_search.loop.remeasure import moved
-from stroke_search.loop.run_folder import RunFolder, write_json
+from stroke_search.loop.run_folder import RunFolder, RunSummary, write_json
 from stroke_search.loop.study import distributions, make_sampler, open_storage, open_study
 from stroke_search.loop.targets import parse_target
+from stroke_search.loop.verdict import Verdict
 
 __all__ = ["SearchConfig", "SearchResult", "parse_target", "run_search", "warm_start_params"]
 
@@ -345,7 +346,7 @@ def _clean(terms: CostTerms) -> dict[str, float]:
 
 
 def write_outputs(
-    cfg: SearchConfig, result: SearchResult, verdict: dict[str, object] | None = None
+    cfg: SearchConfig, result: SearchResult, verdict: Verdict | None = None
 ) -> list[Path]:
     """The winner's table, the top candidates' tables and a summary, each written atomically."""
     folder = RunFolder(cfg.out)
@@ -358,23 +359,26 @@ def write_outputs(
             q = folder.top / f"{t.name}.json"
             save(t, q)
             written.append(q)
-    summary = {
-        "config": cfg.to_json(),
-        "study": cfg.study_name,
-        "trials": len(result.study.trials),
-        "complete": sum(t.state == TrialState.COMPLETE for t in result.study.trials),
-        "pruned": sum(t.state == TrialState.PRUNED for t in result.study.trials),
-        "seconds": result.seconds,
-        "eval_seconds": result.eval_seconds,
-        "interrupted": result.interrupted,
-        "best_trial_cost": _best(result.study) if math.isfinite(_best(result.study)) else None,
-        "winner": result.winner.name if result.winner else None,
-        "winner_cost": result.winner.cost if result.winner else None,
-        "unplayable_top": result.unplayable,
-        "measured_from": PLAY_REST,
-        "stats": result.stats,
-        **({"verdict": verdict} if verdict is not None else {}),
-    }
-    write_json(folder.summary, summary)
+    trials = result.study.get_trials(deepcopy=False)
+    best = _best(result.study)
+    summary = RunSummary(
+        config=cfg,
+        study=cfg.study_name,
+        trials=len(trials),
+        complete=sum(t.state == TrialState.COMPLETE for t in trials),
+        pruned=sum(t.state == TrialState.PRUNED for t in trials),
+        failed=sum(t.state == TrialState.FAIL for t in trials),
+        seconds=result.seconds,
+        eval_seconds=result.eval_seconds,
+        interrupted=result.interrupted,
+        best_trial_cost=best if math.isfinite(best) else None,
+        winner=result.winner.name if result.winner else None,
+        winner_cost=dict(result.winner.cost) if result.winner else None,
+        unplayable_top=result.unplayable,
+        measured_from=PLAY_REST,
+        stats=dict(result.stats),
+        verdict=verdict,
+    )
+    write_json(folder.summary, summary.to_json())
     written.append(folder.summary)
     return written

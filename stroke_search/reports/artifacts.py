@@ -14,9 +14,19 @@ from stroke_search.engine.measure import programs
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.scenes import setpoints_to_ctrl
+from stroke_search.loop.run_folder import FILM, ROLLOUTS
 
-RESULTS = "rollouts.npz"
-FILM = "film.npz"
+RESULTS = ROLLOUTS
+"""File names in a run folder (RunFolder has their paths)."""
+__all__ = [
+    "FILM",
+    "RESULTS",
+    "load_film",
+    "load_results",
+    "replay_qpos",
+    "save_film",
+    "save_results",
+]
 
 
 def save_results(path: Path, groups: dict[str, list[tuple[str, RolloutResult]]]) -> None:
