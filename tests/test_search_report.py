@@ -253,3 +253,13 @@ def test_a_run_summary_reads_back_what_it_wrote():
     assert back.config == cfg and back.failed == 1 and back.verdict is not None
     assert back.verdict.winner == w and back.verdict.problems == v.problems
     assert back.verdict.hand is not None and math.isnan(back.verdict.hand.goal_y)
+
+
+def test_a_sets_crossings_are_each_against_the_strokes_own_aim():
+    d = crossing_data(["a", "b"], [result([0.5, 0.6]), result([-0.3, -0.2])], [0.6, -0.3])
+    assert d.relative
+    assert d.shift[0, 0] == pytest.approx(0.55) and d.shift[0, -1] == pytest.approx(0.6)
+    assert d.shift[1, -1] == pytest.approx(-0.3)
+    assert d.xlim[0] == pytest.approx(-d.xlim[1]) and d.xlim[1] >= 0.1  # the widest offset
+    same = crossing_data(["a", "b"], [result([0.5]), result([0.4])], [0.6, 0.6])
+    assert not same.relative and same.xlim[0] < -1.0  # a search's candidates: one absolute axis

@@ -231,10 +231,20 @@ class CrossingData:
     targets: tuple[float | None, ...]
     """Each stroke's goal-line target (m), or None."""
     winner: int | None
+    shift: np.ndarray
+    """(strokes, lines): what each row shows its values less (m). All 0 when the strokes share
+    a target. When they aim at different places (a set), each row is centred on the stroke's
+    own mean at the goalie lines, and on its own target at the goal line (its mean if it has
+    none), so that every stroke's spread and aim show at one scale."""
     xlim: tuple[float, float]
-    """The y range every panel shows (m): all crossings, the targets and the posts."""
+    """The range every panel shows (m): all crossings, less their shift; with no shift, the
+    target and the posts too."""
     bins: np.ndarray
     """Bin edges every histogram shares (m)."""
+
+    @property
+    def relative(self) -> bool:
+        return bool(np.any(self.shift != 0))
 
 
 def crossing_data(
@@ -250,14 +260,33 @@ def crossing_data(
     mean = np.array([[v.mean() if len(v) else np.nan for v in row] for row in ys]).reshape(-1, nl)
     std = np.array([[v.std() if len(v) else np.nan for v in row] for row in ys]).reshape(-1, nl)
     tg = tuple(targets) if targets is not None else tuple(None for _ in names)
-    every = [float(v) for row in ys for v in row for v in v]
-    every += [y for lo, hi in POSTS_Y for y in (lo, hi)]
-    every += _finite([t for t in tg if t is not None])
-    lo, hi = min(every) - MARGIN, max(every) + MARGIN
+    aims = {t for t in tg if t is not None}
+    if len(aims) > 1:
+        shift = np.nan_to_num(mean.copy())
+        for j, t in enumerate(tg):
+            if t is not None:
+                shift[j, -1] = t
+        every = [
+            float(v) - shift[j, i]
+            for j, row in enumerate(ys)
+            for i, vs in enumerate(row)
+            for v in vs
+        ] + [0.0]
+        half = max(max((abs(v) for v in every), default=0.0) + MARGIN / 3, 0.05)
+        lo, hi = -half, half
+    else:
+        shift = np.zeros_like(mean)
+        every = [float(v) for row in ys for v in row for v in v]
+        every += [y for lo, hi in POSTS_Y for y in (lo, hi)]
+        every += _finite([t for t in tg if t is not None])
+        lo, hi = min(every) - MARGIN, max(every) + MARGIN
     sig = std[np.isfinite(std) & (std > 0)]
-    width = float(np.clip(np.median(sig) / 3 if sig.size else 0.02, 0.005, 0.03))
+    width = float(np.clip(np.median(sig) / 3 if sig.size else 0.02, 0.002, 0.03))
+    width = max(width, (hi - lo) / 200)
     bins = np.arange(lo, hi + width, width)
-    return CrossingData(tuple(LINES_X), tuple(names), ys, mean, std, tg, winner, (lo, hi), bins)
+    return CrossingData(
+        tuple(LINES_X), tuple(names), ys, mean, std, tg, winner, shift, (lo, hi), bins
+    )
 
 
 def draw_crossings(data: CrossingData, path: Path) -> Path:
@@ -274,13 +303,15 @@ def draw_crossings(data: CrossingData, path: Path) -> Path:
     colours = _colours(n)
     for i, ax in enumerate(axes.flat[: len(data.lines)]):
         goal = i == len(data.lines) - 1
-        if goal:
+        if data.relative:
+            ax.axvline(0.0, color="black", lw=1.2, ls="--")
+        elif goal:
             for lo, hi in POSTS_Y:
                 ax.axvspan(lo, hi, color=(0.4, 0.3, 0.2), alpha=0.6, lw=0)
             ax.axvspan(POSTS_Y[0][1], POSTS_Y[1][0], color="#e6f0e4", zorder=0, lw=0)
         for j in range(len(data.names)):
             base = n - 1 - j  # the first stroke on top
-            v = data.ys[j][i]
+            v = data.ys[j][i] - data.shift[j, i]
             lw = 1.6 if j == data.winner else 0.8
             if len(v):
                 h, _ = np.histogram(v, data.bins)
@@ -290,8 +321,9 @@ def draw_crossings(data: CrossingData, path: Path) -> Path:
                 )
                 ax.stairs(h + base, data.bins, baseline=base, color="black", lw=lw * 0.5)
                 m, s = data.mean[j, i], data.std[j, i]
-                ax.errorbar(m, base + 0.88, xerr=s, fmt="o", ms=3, color="black", capsize=2, lw=0.8)
-                right = m < 0.5 * (data.xlim[0] + data.xlim[1])
+                d = m - data.shift[j, i]
+                ax.errorbar(d, base + 0.88, xerr=s, fmt="o", ms=3, color="black", capsize=2, lw=0.8)
+                right = d < 0.5 * (data.xlim[0] + data.xlim[1])
                 ax.text(
                     data.xlim[1] if right else data.xlim[0],
                     base + 0.45,
@@ -304,11 +336,11 @@ def draw_crossings(data: CrossingData, path: Path) -> Path:
             else:
                 ax.text(data.xlim[0], base + 0.4, "  never reached", fontsize=7, color="0.4")
             t = data.targets[j]
-            if goal and t is not None:
+            if goal and t is not None and not data.relative:
                 ax.plot([t, t], [base, base + 1.0], color="black", lw=1.4, ls="--")
         ax.set_title(
             f"x = {data.lines[i]} m, {LINE_NAMES[i]}"
-            + (": posts shaded, dashed = target" if goal else ""),
+            + (": posts shaded, dashed = target" if goal and not data.relative else ""),
             fontsize=9,
         )
         ax.set_xlim(*data.xlim)
@@ -319,10 +351,21 @@ def draw_crossings(data: CrossingData, path: Path) -> Path:
             fontsize=8,
         )
         ax.grid(axis="x", color="0.85", lw=0.5)
-    for ax in axes[-1]:
-        ax.set_xlabel("crossing y (m); black bar: mean ± σ")
+    for k, ax in enumerate(axes[-1]):
+        ax.set_xlabel(
+            ("crossing y − the stroke's target (m)" if k else "crossing y − the stroke's mean (m)")
+            if data.relative
+            else "crossing y (m); black bar: mean ± σ"
+        )
     fig.suptitle(
-        "Where the balls cross each line (histogram of rollouts per stroke, each scaled to its peak)",
+        "Where the balls cross each line: a histogram of each stroke's rollouts, scaled to its "
+        "peak, and their mean crossing y ± σ"
+        + (
+            "\neach row centred on its stroke's mean at the goalie lines, and on its target at the "
+            "goal line (dashed)"
+            if data.relative
+            else ""
+        ),
         fontsize=10,
     )
     save_figure(fig, path)

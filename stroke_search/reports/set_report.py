@@ -8,7 +8,6 @@ rest pose, so the comparison is fair. Built by ``batter-search --set`` (or ``--t
 from __future__ import annotations
 
 import html
-import json
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from batter.base.atomic import write_json
+from batter.base.errors import BatterError
 from batter.base.htmlpage import write_page
 from batter.strokes.table import StrokeTable, load_dir
 from stroke_search.engine.measure import measure
@@ -23,10 +23,11 @@ from stroke_search.engine.noise import get_preset
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.baselines import shipped_dir
+from stroke_search.loop.config import read_config
 from stroke_search.loop.hand import HAND_DIR
+from stroke_search.loop.run_folder import RunFolder
 from stroke_search.loop.verdict import standing
-from stroke_search.reports.figures import draw_fan, fan_data
-from stroke_search.reports.search_report import crossing_data, draw_crossings
+from stroke_search.reports.figures import crossing_data, draw_crossings, draw_fan, fan_data
 
 REPORT_ROLLOUTS = 64
 REPORT_SEED = 7
@@ -117,24 +118,93 @@ def rows_html(rows: list[SetRow]) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
+@dataclass(frozen=True)
+class SetSummary:
+    """One set in one line: its strokes' figures, averaged."""
+
+    set_name: str
+    strokes: int
+    success: float
+    """Mean fraction of rollouts that scored (1)."""
+    goal_std: float
+    """Mean σ of the goal-line crossing (m)."""
+    speed: float
+    """Mean ball speed at the first goalie line (m/s)."""
+    setup: float
+    """Mean time from the decision to the swing (s)."""
+
+
+def set_summaries(rows: list[SetRow]) -> list[SetSummary]:
+    out = []
+    for name in dict.fromkeys(r.set_name for r in rows):
+        mine = [r for r in rows if r.set_name == name]
+        stds = [r.goal_std for r in mine if math.isfinite(r.goal_std)]
+        out.append(
+            SetSummary(
+                name,
+                len(mine),
+                float(np.mean([r.success for r in mine])),
+                float(np.mean(stds)) if stds else math.nan,
+                float(np.mean([r.speed for r in mine])),
+                float(np.mean([r.setup for r in mine])),
+            )
+        )
+    return out
+
+
+def summaries_html(sums: list[SetSummary]) -> str:
+    head = "".join(
+        f"<th>{h}</th>"
+        for h in ("set", "strokes", "success", "σ goal y (m)", "speed (m/s)", "setup (s)")
+    )
+    body = "".join(
+        f"<tr><td>{html.escape(s.set_name)}</td><td>{s.strokes}</td><td>{s.success:.2f}</td>"
+        f"<td>{_f(s.goal_std, '.3f')}</td><td>{s.speed:.2f}</td><td>{s.setup:.2f}</td></tr>"
+        for s in sums
+    )
+    return f"<h2>The sets, averaged over their strokes</h2><table><tr>{head}</tr>{body}</table>"
+
+
 def _verdicts(root: Path, names: list[str]) -> str:
-    parts = []
+    """Each target's verdict, plainly, from its run folder's summary."""
+    items = []
+    bad = 0
     for stroke in names:
         target = stroke.removeprefix("search_")
-        summary = root / target / "summary.json"
+        folder = RunFolder(root).sub(target)
         try:
-            v = json.loads(summary.read_text()).get("verdict")
-        except (OSError, ValueError):
+            v = folder.read_summary().verdict
+        except BatterError:
             v = None
-        if not isinstance(v, dict):
+        if v is None:
             continue
-        ok = "good enough to play" if v.get("playable") else "<b>NOT good enough to play</b>"
-        items = "".join(
-            f"<li>{html.escape(str(p))}</li>" for p in [*v.get("problems", []), *v.get("notes", [])]
-        )
+        bad += not v.playable
+        colour = "#2e7d32" if v.playable else "#c0392b"
+        ok = "good enough to play" if v.playable else "<b>NOT good enough to play</b>"
+        why = "".join(f"<li>{html.escape(p)}</li>" for p in v.problems)
+        notes = "".join(f"<li>note: {html.escape(n)}</li>" for n in v.notes)
+        advice = f"<li>{html.escape(v.advice)}</li>" if v.advice else ""
         link = f"../{html.escape(target)}/report/index.html"
-        parts.append(f"<li><a href='{link}'>{html.escape(stroke)}</a>: {ok}<ul>{items}</ul></li>")
-    return f"<h2>Verdicts</h2><ul>{''.join(parts)}</ul>" if parts else ""
+        items.append(
+            f"<li><a href='{link}'>{html.escape(stroke)}</a> (target {v.target_y:+.2f} m): "
+            f"<span style='color:{colour}'>{ok}</span>; cost {v.winner.cost:.3f}"
+            + (f", hand-tuned {v.hand.name} {v.hand.cost:.3f}" if v.hand else "")
+            + (f", shipped {v.shipped.name} {v.shipped.cost:.3f}" if v.shipped else "")
+            + f"<ul>{why}{notes}{advice}</ul></li>"
+        )
+    if not items:
+        return ""
+    colour = "#2e7d32" if not bad else "#c0392b"
+    head = (
+        f"every one of the {len(items)} strokes is good enough to play"
+        if not bad
+        else f"{bad} of the {len(items)} strokes are NOT good enough to play"
+    )
+    return (
+        f"<div style='border:3px solid {colour};padding:0.6em 1em;margin:1em 0'>"
+        f"<p style='font-size:1.25em;color:{colour};margin:0.2em 0'><b>Verdict: {head}</b></p>"
+        f"<ul>{''.join(items)}</ul></div>"
+    )
 
 
 def build_comparison(
@@ -154,10 +224,16 @@ def build_comparison(
     figs = []
     for k, (name, tables, results) in enumerate(measured):
         p = out / f"set{k}.png"
-        draw_fan(fan_data([t.name for t in tables], results, 16), p, f"{name}, seen from above")
+        draw_fan(
+            fan_data([t.name for t in tables], results, 16, targets=[t.target_y for t in tables]),
+            p,
+            f"{name}: {REPORT_ROLLOUTS} rollouts of each stroke (16 drawn), seen from above",
+        )
         figs.append(f"<img src='{p.name}' alt='{html.escape(name)}'>")
+    first = measured[0][1]
     draw_crossings(
-        crossing_data([t.name for t in measured[0][1]], measured[0][2]), out / "crossings.png"
+        crossing_data([t.name for t in first], measured[0][2], [t.target_y for t in first]),
+        out / "crossings.png",
     )
     rows = set_rows(measured)
     write_json(
@@ -171,15 +247,20 @@ def build_comparison(
         },
     )
     body = (
-        f"<p>{intro} {REPORT_ROLLOUTS} rollouts each under noise <b>{html.escape(noise)}</b>, "
-        "the same draws for all, each set from its own rest pose. Costs are against each "
-        "stroke's own target.</p>"
-        + verdicts
+        verdicts
+        + f"<p>{intro} {REPORT_ROLLOUTS} rollouts each under noise <b>{html.escape(noise)}</b>, "
+        "the same draws for all, each set from its own rest pose (the searched strokes from "
+        "READY, where the robot waits; the hand-tuned from HOME, the report's rest pose). "
+        "Costs are against each stroke's own target; σ is the standard deviation of the "
+        "goal-line crossing y; setup is the time from the decision to the swing.</p>"
+        + summaries_html(set_summaries(rows))
         + "<h2>Every stroke</h2>"
         + rows_html(rows)
         + "<h2>Ball paths</h2>"
         + "".join(figs)
         + f"<h2>{html.escape(sets[0][0])}: crossing y at each line</h2>"
+        "<p>Each stroke a row; the triangles on the fans and the dashed lines here are each "
+        "stroke's target.</p>"
         "<img src='crossings.png' alt='crossings'>" + footer
     )
     page = out / "index.html"
@@ -211,11 +292,14 @@ def build_set_report(root: Path, strokes: Path, noise: str) -> Path:
 
 def rebuild_set_report(root: Path) -> Path:
     """``batter-report`` on a set's folder."""
-    try:
-        noise = json.loads(next(iter(sorted(root.glob("*/config.json")))).read_text())["noise"]
-    except (StopIteration, OSError, ValueError, KeyError, TypeError):
-        noise = "default"
-    return build_set_report(root, root / "strokes", str(noise))
+    noise = "default"
+    for config in sorted(root.glob("*/config.json")):
+        try:
+            noise = read_config(config).noise
+            break
+        except BatterError:
+            continue
+    return build_set_report(root, RunFolder(root).strokes, noise)
 
 
 def build_shipped_report(out: Path, noise: str = "default") -> Path:
