@@ -1,0 +1,48 @@
+"""Targets and the settings that define a study."""
+
+import pytest
+
+from batter.base.errors import BatterError, OutOfRange, UnknownChoice
+from stroke_search.loop.config import STUDY_FIELDS, SearchConfig
+from stroke_search.loop.pruning import stages
+from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
+
+
+def test_named_and_numeric_targets():
+    assert parse_target("right") == ("right", -0.6)
+    assert parse_target("0.8") == ("y+0.80", 0.8)
+    assert parse_target("-0") == ("y+0.00", 0.0)
+    with pytest.raises(BatterError, match="outside the goal"):
+        parse_target("nan")
+    assert [n for n, _ in parse_targets(",".join(SET_TARGETS))][:3] == ["left", "center", "right"]
+    with pytest.raises(BatterError):
+        parse_targets("left,")
+
+
+def test_config_bounds_are_one_error_naming_the_setting():
+    with pytest.raises(OutOfRange, match="rollouts"):
+        SearchConfig("left", 0.6, 10, rollouts=10**9)
+    with pytest.raises(OutOfRange, match="seed"):
+        SearchConfig("left", 0.6, 10, seed=2**32)
+    with pytest.raises(OutOfRange):
+        SearchConfig("left", 0.6, True)  # a bool is no trial count
+    with pytest.raises(UnknownChoice) as e:
+        SearchConfig("left", 0.6, 10, noise="loud")
+    assert "default" in e.value.choices
+
+
+def test_a_config_round_trips_and_names_its_conflicts():
+    a = SearchConfig("left", 0.6, 10, rollouts=8, warm_start=({"x": 1.0},))
+    b = SearchConfig.from_json(a.to_json(), "test")
+    assert a == b and a.study_name == b.study_name
+    c = SearchConfig("left", 0.6, 99, rollouts=16, noise="high")
+    names = [k for k, _, _ in a.conflicts(c)]
+    assert names == ["rollouts", "noise", "warm_start"]  # the trial budget may change
+    assert set(names) <= set(STUDY_FIELDS)
+
+
+def test_stages_are_a_quarter_a_half_then_all():
+    assert stages(32, "halving") == [8, 16, 32]
+    assert stages(64, "wilcoxon") == [16, 32, 64]
+    assert stages(32, "none") == [32]
+    assert stages(12, "halving") == [12]  # too few to split
