@@ -1,5 +1,7 @@
 """Urgency: full caution with time to spare, none when a ball has one shot cycle left."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -17,7 +19,7 @@ def test_caution_runs_from_full_to_none_as_time_per_ball_shrinks():
     assert caution(5.0, 0, cycle, slack) == 1.0  # nothing left to play
     times = np.linspace(0, 40, 81)
     c = [caution(t, 10, cycle, slack) for t in times]
-    assert all(a <= b for a, b in zip(c, c[1:], strict=False))
+    assert all(a <= b for a, b in itertools.pairwise(c))
 
 
 def test_a_shot_cycle_is_the_median_strokes_decision_to_next_ready_ball():
