@@ -1,6 +1,6 @@
 """Performance figures, one ``name: value unit`` line each.
 
-    python benchmarks/run.py [--only world,robot,rollout,ik,report,search,challenges]
+    python benchmarks/run.py [--only world,robot,rollout,ik,report,search,challenges,pruning]
 
 Machines here are shared and noisy, so every rate comes with a baseline measured in the same
 run: raw ``mj_step`` throughput of the same model.
@@ -144,9 +144,27 @@ def bench_ik() -> None:
 
 
 def _search(
-    trials: int, rollouts: int, sampler: str = "tpe", seed: int = 0, noise: str = "default"
+    trials: int,
+    rollouts: int,
+    sampler: str = "tpe",
+    seed: int = 0,
+    noise: str = "default",
+    pruner: str = "none",
 ) -> tuple[float, float]:
     """(seconds, best cost) of a search in a temporary folder."""
+    seconds, best, _, _ = _search_full(trials, rollouts, sampler, seed, noise, pruner)
+    return seconds, best
+
+
+def _search_full(
+    trials: int,
+    rollouts: int,
+    sampler: str = "tpe",
+    seed: int = 0,
+    noise: str = "default",
+    pruner: str = "none",
+) -> tuple[float, float, float, float]:
+    """(seconds, best trial cost, winner's cost re-measured with 64 rollouts, physics steps)."""
     import tempfile
     from pathlib import Path
 
@@ -157,11 +175,20 @@ def _search(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     with tempfile.TemporaryDirectory() as tmp:
         cfg = SearchConfig(
-            "left", 0.6, trials, rollouts, noise=noise, sampler=sampler, seed=seed, out=Path(tmp)
+            "left",
+            0.6,
+            trials,
+            rollouts,
+            noise=noise,
+            sampler=sampler,
+            seed=seed,
+            out=Path(tmp),
+            pruner=pruner,
         )
         r = run_search(cfg)
         best = min(t.value for t in r.study.trials if t.value is not None)
-        return r.seconds, best
+        winner = r.winner.cost.get("total", float("nan")) if r.winner else float("nan")
+        return r.seconds, best, winner, r.stats["physics_steps"]
 
 
 def bench_search() -> None:
@@ -174,6 +201,19 @@ def bench_search() -> None:
     for sampler in ("tpe", "random"):
         costs = [_search(200, 16, sampler, seed)[1] for seed in (0, 1)]
         emit(f"best_cost_200x16_{sampler}", float(np.mean(costs)), "cost")
+
+
+def bench_pruning() -> None:
+    """Pruned and unpruned searches side by side: time, steps simulated and the winner's cost
+    re-measured with 64 rollouts, and how each grows with trials and rollouts."""
+    emit("mj_step_rate", mj_step_rate(), "steps/s")
+    for pruner in ("none", "halving"):
+        for trials, rollouts in ((500, 32), (200, 32), (200, 16)):
+            sec, _, winner, steps = _search_full(trials, rollouts, pruner=pruner)
+            tag = f"search_left_{trials}x{rollouts}_{pruner}"
+            emit(f"{tag}_seconds", sec, "s")
+            emit(f"{tag}_steps_per_trial", steps / trials, "steps")
+            emit(f"{tag}_winner_cost", winner, "cost")
 
 
 def bench_challenges() -> None:
@@ -244,6 +284,7 @@ BENCHES: dict[str, Callable[[], None]] = {
     "report": bench_report,
     "search": bench_search,
     "challenges": bench_challenges,
+    "pruning": bench_pruning,
 }
 
 
