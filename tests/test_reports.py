@@ -1,5 +1,10 @@
-"""Reports: their data functions, their PNGs, and the pages in a real headless browser."""
+"""Reports as built by the commands: their PNGs, their pages in a real headless browser, and
+full-page screenshots of them (under the test's tmp folder; also copied to $BATTER_SHOTS when
+that is set, for a person to look at)."""
 
+import contextlib
+import csv
+import io
 import json
 import os
 import re
@@ -8,21 +13,33 @@ import struct
 import subprocess
 
 import numpy as np
+import optuna
 import pytest
 from test_cost import result
 
 from batter.play.cli import main as play_main
-from batter.play.play_report import prediction_data, timeline_data
 from stroke_search.commands.report import main as report_main
 from stroke_search.commands.search import main as search_main
 from stroke_search.engine.outcomes import SCORED, WIDE
-from stroke_search.reports.search_report import (
-    crossing_data,
-    outcome_counts,
-    table_rows,
-)
+from stroke_search.loop.run_folder import RunFolder
+from stroke_search.reports.search_report import outcome_counts, table_rows
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None, reason="Debian's chromium is not installed (CI installs it)"
+)
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+    "--virtual-time-budget=10000",
+]
 
 
 def png_size(path):
@@ -32,41 +49,48 @@ def png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
-def browser_image_sizes(page):
-    """Open the page in headless Chromium; return each image's natural size, as loaded."""
-    r = subprocess.run(
+def chromium(page, *args):
+    return subprocess.run(
         [
             CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
+            *CHROMIUM_FLAGS,
             f"--user-data-dir={page.parent / '.chromium'}",
-            "--virtual-time-budget=10000",
-            "--dump-dom",
+            *args,
             page.as_uri(),
         ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=180,
     )
+
+
+def browser_image_sizes(page):
+    """Open the page in headless Chromium; return each image's natural size, as loaded."""
+    r = chromium(page, "--dump-dom")
     m = re.search(r'data-images="([^"]*)"', r.stdout)
     assert m, f"the page's load handler did not run: {r.stderr[-500:]}"
     return [tuple(int(v) for v in s.split("x")) for s in m.group(1).split(",") if s]
 
 
+def screenshot(page, out, width=1300, height=12000):
+    """A full-page screenshot: the page in a window taller than it, cut below its last pixel."""
+    from PIL import Image, ImageChops
+
+    r = chromium(page, f"--screenshot={out}", f"--window-size={width},{height}")
+    assert out.is_file(), r.stderr[-500:]
+    im = Image.open(out).convert("RGB")
+    box = ImageChops.difference(im, Image.new("RGB", im.size, "white")).getbbox()
+    assert box is not None, f"{page} rendered blank"
+    assert box[3] < height - 10, f"{page} is taller than {height} px"
+    im.crop((0, 0, width, box[3] + 30)).save(out)
+    shots = os.environ.get("BATTER_SHOTS")
+    if shots:
+        os.makedirs(shots, exist_ok=True)
+        shutil.copy(out, os.path.join(shots, out.name))
+    return im.crop((0, 0, width, box[3] + 30))
+
+
 # --- data functions ----------------------------------------------------------------------------
-
-
-def test_crossing_data_keeps_finite_values():
-    d = crossing_data(["a"], [result([0.1, np.nan, 0.3])])
-    assert d.lines == (2.0, 2.5, 3.0, 3.25)
-    assert [len(v) for v in d.ys[0]] == [2, 2, 2, 2]
-    assert np.allclose(d.ys[0][3], [0.1, 0.3])
 
 
 def test_table_rows_and_outcomes():
@@ -79,32 +103,15 @@ def test_table_rows_and_outcomes():
     assert counts.counts[0]["scored"] == 1 and counts.counts[0]["wide"] == 1
 
 
-def test_timeline_data_spans():
-    spans = timeline_data([(0.5, "waiting"), (2.0, "pre_stroke"), (2.4, "stroke")], 3.0)
-    assert [(s.state, s.start, s.end) for s in spans] == [
-        ("precycle", 0.0, 0.5),
-        ("waiting", 0.5, 2.0),
-        ("pre_stroke", 2.0, 2.4),
-        ("stroke", 2.4, 3.0),
-    ]
-
-
-def test_prediction_data_aligns_horizon():
-    t = np.arange(0, 10, 0.02)
-    truth = np.column_stack([np.sin(t), np.cos(t), t * 0])
-    pred = np.column_stack([np.sin(t + 1.0), np.cos(t + 1.0), t * 0 + 0.1])  # made 1 s ahead
-    d = prediction_data(t, truth, pred, 1.0)
-    assert np.allclose(d.rms[:2], 0, atol=1e-9) and d.rms[2] == pytest.approx(0.1)
-
-
 # --- built reports -----------------------------------------------------------------------------
 
 
 @pytest.fixture(scope="module")
 def search_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("search")
-    assert (
-        search_main(
+    said = io.StringIO()
+    with contextlib.redirect_stdout(said):
+        code = search_main(
             [
                 "--target",
                 "right",
@@ -119,8 +126,8 @@ def search_run(tmp_path_factory):
                 "--quiet",
             ]
         )
-        == 0
-    )
+    assert code == 0
+    (out / "said.txt").write_text(said.getvalue())
     return out
 
 
@@ -139,12 +146,21 @@ def play_run(tmp_path_factory):
                 str(out / "report"),
                 "--video",
                 str(video),
+                "--trace",
+                str(out / "trace.csv"),
                 "--quiet",
             ]
         )
         == 0
     )
     return out
+
+
+@pytest.fixture(scope="module")
+def shipped_report(tmp_path_factory):
+    from stroke_search.reports.set_report import build_shipped_report
+
+    return build_shipped_report(tmp_path_factory.mktemp("shipped"))
 
 
 @pytest.mark.slow
@@ -164,17 +180,63 @@ def test_search_report_pngs(search_run):
         assert w == width and 100 < h < 1500, (name, h)
         assert os.path.getsize(rep / name) > 3000, name
     assert png_size(rep / "filmstrip.png") == (360 * 3, 270 * 2)
+    page = (rep / "index.html").read_text()
+    assert page.index("Verdict:") < page.index("Ball paths")  # the verdict first
+    assert "../winner_paths.png" in page and (search_run / "winner_paths.png").is_file()
+    for said in ("started its strokes from", "READY", "not warm-started", "optuna-dashboard"):
+        assert said.lower() in page.lower(), said
+
+
+@pytest.mark.slow
+def test_a_quiet_search_prints_only_its_verdict(search_run):
+    lines = (search_run / "said.txt").read_text().splitlines()
+    assert lines and lines[0].startswith("verdict for search_right")
+    assert not any(line.startswith(("wrote", "12 trials")) for line in lines)
+
+
+@pytest.mark.slow
+def test_the_study_opens_through_optunas_own_api(search_run):
+    """What optuna-dashboard does with ``<out>/study.journal``."""
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    summary = RunFolder(search_run).read_summary()
+    storage = JournalStorage(JournalFileBackend(str(RunFolder(search_run).journal)))
+    assert [s.study_name for s in optuna.get_all_study_summaries(storage)] == [summary.study]
+    study = optuna.load_study(study_name=summary.study, storage=storage)
+    assert len(study.trials) == summary.trials == 12
+    assert study.best_value == pytest.approx(summary.best_trial_cost)
 
 
 @pytest.mark.slow
 def test_play_report_and_video(play_run):
+    from PIL import Image
+
     rep = play_run / "report"
     assert png_size(rep / "timeline.png") == (1000, 260)
-    assert png_size(rep / "prediction.png") == (1000, 600)
+    assert png_size(rep / "prediction.png") == (1000, 760)
+    assert png_size(rep / "paths.png")[0] == 1100
     play = json.loads((rep / "play.json").read_text())
     assert play["level"] == "hard" and len(play["balls"]) >= 1
-    gif = (play_run / "game.gif").read_bytes()
-    assert gif[:6] in (b"GIF89a", b"GIF87a") and len(gif) > 10000
+    gif = Image.open(play_run / "game.gif")
+    assert gif.size == (320, 240) and gif.n_frames == 1000  # 40 s at 25 fps
+    frame = np.asarray(gif.convert("RGB"))
+    assert frame[:30].mean() < frame[60:].mean()  # the caption's dark band across the top
+    page = (rep / "index.html").read_text()
+    assert "score 100.00" not in page and "−0.0" not in page and "-0.0 " not in page
+
+
+@pytest.mark.slow
+def test_the_trace_marks_each_balls_end(play_run):
+    rows = list(csv.DictReader(io.StringIO((play_run / "trace.csv").read_text())))
+    play = json.loads((play_run / "report" / "play.json").read_text())
+    ended = [(r["t"], r["event"]) for r in rows if r["event"] not in ("", "spawn")]
+    decided = [b for b in play["balls"] if b["t_end"] < play["sim_time"] - 1e-9]
+    assert [e for _, e in ended] == [b["outcome"] for b in decided]
+    assert rows[0]["event"] == "spawn" and rows[0]["ball"] == "1"
+    for t, _ in ended:  # the row of a ball's end already shows the next ball, or the parked one
+        r = next(r for r in rows if r["t"] == t)
+        assert (float(r["ball_x"]), float(r["ball_y"])) in ((-1.0, -0.5), (0.0, -10.0))
 
 
 @pytest.mark.slow
@@ -190,12 +252,25 @@ def test_batter_report_rebuilds_both(search_run, play_run, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (CI installs it)")
-def test_reports_in_a_real_browser(search_run, play_run):
+@needs_chromium
+def test_reports_in_a_real_browser(search_run, play_run, shipped_report):
     for page, n in (
         (search_run / "report" / "index.html", 8),
-        (play_run / "report" / "index.html", 2),
+        (play_run / "report" / "index.html", 3),
+        (shipped_report, 3),
     ):
         sizes = browser_image_sizes(page)
-        assert len(sizes) == n
+        assert len(sizes) == n, page
         assert all(w > 0 and h > 0 for w, h in sizes)
+
+
+@pytest.mark.slow
+@needs_chromium
+def test_full_page_screenshots(search_run, play_run, shipped_report, tmp_path):
+    for page, name, least in (
+        (search_run / "report" / "index.html", "search_report.png", 4000),
+        (play_run / "report" / "index.html", "play_report.png", 2500),
+        (shipped_report, "shipped_report.png", 1800),
+    ):
+        im = screenshot(page, tmp_path / name)
+        assert im.height > least, (name, im.height)

@@ -1,6 +1,11 @@
 """Games replay byte for byte across changes of the code's layout: the trace digests below were
 recorded from the hand-tuned strokes (which no search rewrites), so any change to physics,
-sensing or decisions shows here. Update them only for a change meant to alter games."""
+sensing or decisions shows here. Update them only for a change meant to alter games, or
+the trace's layout.
+
+The trace gained its ``ball`` and ``event`` columns after these games were first recorded;
+without those two columns each trace is byte for byte the one recorded before, whose digests
+were 84332e8a..., 3b8778ab..., 03b9e8df... and 205026ff... in the order below."""
 
 import hashlib
 import subprocess
@@ -11,14 +16,14 @@ import pytest
 from stroke_search.loop.hand import HAND_DIR
 
 GOLDEN = {
-    ("hard", 3, "none"): ("84332e8a4b4b145e7e7443bb8200e5903ded190acd477b2f29bc14933e28967a", "60"),
+    ("hard", 3, "none"): ("34e765b9a4188e6d8bbd667b6a7a04a3c52eedb2f773e93df728015eaaf4d38e", "60"),
     ("medium", 7, "none"): (
-        "3b8778ab21e7012481e3ea043d691f11afcf822a5ceac9beb1700811c792f90f",
+        "95ef23dd223f4edc2e0e233043c144c91105953f90411159d2d7b7aee07cdd3e",
         "70",
     ),
-    ("hard", 5, "all"): ("03b9e8dfc4a19803ba657122928b46d6b897e9f89338eca08e696764b60980b3", "20"),
+    ("hard", 5, "all"): ("a0839def6f6bac9b495b44aded9b49e484c10e485a0a0143645947813717d794", "20"),
     ("easy", 2, "camera"): (
-        "205026ffad18a50d2973af227fb48bf65b7a5c6ec2b23895f0dd5c4a5f018d44",
+        "3eee9c08ac434db7b50767776ddd74580484ea8394093e2b9e3b0c7352b7d6a0",
         "100",
     ),
 }

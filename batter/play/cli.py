@@ -2,7 +2,9 @@
 
 batter-play --level hard [--seed N | --seeds A:B [--jobs N]] [--rules final|report]
             [--trace FILE.csv] [--omniscient] [--strokes DIR|TABLE ...] [--viewer]
-            [--report DIR] [--video FILE]
+            [--report DIR] [--video FILE [--video-size WxH] [--video-camera NAME]
+            [--video-fps N]] [--quiet]
+batter-play --replay TABLE.json --video FILE [--video-size WxH] [--video-camera NAME]
             [--challenge none|camera|encoders|ground|all] [--camera-bias PX[,PY]]
             [--camera-tails PX] [--encoder-offset RAD] [--ground-tilt DEG] [--ground-bumps M]
 """
@@ -13,6 +15,7 @@ import argparse
 import dataclasses
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,15 +31,21 @@ from batter.strokes.table import default_dir
 from batter.world.challenges import CHALLENGES, Challenge, get_challenge
 from batter.world.game import Game, GameResult, StepRecord
 from batter.world.levels import LEVEL_NAMES, RULES, get_level
+from batter.world.model import CONTROL_DT
+from batter.world.referee import MAX_BALLS
 
 PROG = "batter-play"
-VIDEO_EVERY = 2
-"""Render one video frame every this many control steps (25 fps)."""
+VIDEO_FPS = 25
+"""Default video frame rate: one frame every two control steps."""
+STEPS_PER_SECOND = 50
+"""Control steps a second: a video's frame rate must divide it."""
+REPLAY_SIZE = "480x360"
+"""Default frame size of a replayed stroke (px)."""
 
 
 def parser() -> ArgumentParser:
     ap = ArgumentParser(prog=PROG, description="Play one game of Event C: Robot Batter.")
-    ap.add_argument("--level", required=True, help=f"one of {', '.join(LEVEL_NAMES)}")
+    ap.add_argument("--level", help=f"one of {', '.join(LEVEL_NAMES)} (needed but with --replay)")
     ap.add_argument(
         "--seed", type=seed_int, default=0, help="game seed (goalie phases, camera noise)"
     )
@@ -63,7 +72,32 @@ def parser() -> ArgumentParser:
     )
     ap.add_argument("--report", type=Path, help="write a play report (HTML + PNG) into this folder")
     ap.add_argument("--video", type=Path, help="render the game offscreen into this .gif or .mp4")
-    ap.add_argument("--quiet", action="store_true", help="print only the final score line")
+    ap.add_argument(
+        "--video-size",
+        metavar="WxH",
+        help="video frame size in pixels (default 320x240; 480x360 for --replay)",
+    )
+    ap.add_argument(
+        "--video-camera",
+        metavar="NAME",
+        help="camera of the video: overview (default), top, blob_camera (the robot's), or "
+        "closeup (the ball's start; the default for --replay)",
+    )
+    ap.add_argument(
+        "--video-fps",
+        type=positive_int,
+        metavar="N",
+        help=f"video frames a second (default {VIDEO_FPS}); one of 1, 2, 5, 10, 25, 50",
+    )
+    ap.add_argument(
+        "--replay",
+        type=Path,
+        metavar="TABLE",
+        help="film one stroke from its table, alone and without noise, into --video (no game)",
+    )
+    ap.add_argument(
+        "--quiet", action="store_true", help="print only the final score line (and errors)"
+    )
     g = ap.add_argument_group(
         "challenges", "the report's real-world challenges; the options override --challenge"
     )
@@ -97,12 +131,58 @@ def format_score(score: float) -> str:
     return f"{score:.2f}".rstrip("0").rstrip(".")
 
 
+@dataclass(frozen=True)
+class VideoOptions:
+    size: tuple[int, int]
+    """Frame height and width (px)."""
+    camera: str
+    every: int
+    """Control steps a frame."""
+
+    @property
+    def fps(self) -> float:
+        return STEPS_PER_SECOND / self.every
+
+
+def video_options(a: argparse.Namespace, replay: bool = False) -> VideoOptions | None:
+    """The video's options, checked before anything is played; None without --video."""
+    from batter.world.render import check_camera, parse_size
+
+    given = [
+        f
+        for f, v in (
+            ("--video-size", a.video_size),
+            ("--video-camera", a.video_camera),
+            ("--video-fps", a.video_fps),
+        )
+        if v is not None
+    ]
+    if a.video is None:
+        if given:
+            raise BatterError(f"{given[0]} needs --video FILE")
+        return None
+    fps = a.video_fps if a.video_fps is not None else (STEPS_PER_SECOND if replay else VIDEO_FPS)
+    if STEPS_PER_SECOND % fps:
+        raise BatterError(
+            f"--video-fps {fps} must divide the game's {STEPS_PER_SECOND} control steps a second: "
+            "1, 2, 5, 10, 25 or 50"
+        )
+    size = parse_size(a.video_size or (REPLAY_SIZE if replay else "320x240"))
+    camera = check_camera(a.video_camera or ("closeup" if replay else "overview"))
+    return VideoOptions(size, camera, STEPS_PER_SECOND // fps)
+
+
 def play(argv: list[str] | None = None) -> int:
     a = parser().parse_args(argv)
+    if a.replay is not None:
+        return play_replay(a)
+    if a.level is None:
+        raise BatterError("give --level (easy, medium or hard), or --replay TABLE")
     level = get_level(a.level, a.rules)
     challenge = challenge_of(a)
     if a.trace is not None:
         check_output(a.trace, "--trace")
+    video = video_options(a)
     if a.video is not None:
         check_output(a.video, "--video", formats=VIDEO_WRITERS)
     if a.report is not None:
@@ -122,33 +202,54 @@ def play(argv: list[str] | None = None) -> int:
         recorder = PlayRecorder(game, robot)
         hooks.append(recorder)
     frames: list[np.ndarray] = []
-    if a.video is not None:
-        from batter.world.render import FrameRenderer
+    if video is not None:
+        from batter.world.render import FrameRenderer, caption
 
-        renderer = FrameRenderer(game.model, "overview")
+        renderer = FrameRenderer(game.model, video.camera, video.size)
+        ref = game.referee
 
         def film(r: StepRecord) -> None:
-            if round(r.t / 0.02) % VIDEO_EVERY == 0:
-                frames.append(renderer.render_data(game.data))
+            if round(r.t / CONTROL_DT) % video.every == 0:
+                ball = (
+                    f"ball {ref.ball_index}/{MAX_BALLS}" if ref.ball_in_play else "all balls played"
+                )
+                frames.append(
+                    caption(
+                        renderer.render_data(game.data),
+                        [
+                            f"t = {r.t:5.2f} / {level.time_limit:.0f} s   score {format_score(r.score)}",
+                            f"{ball}   {r.state}",
+                        ],
+                    )
+                )
 
         hooks.append(film)
     printed = 0
     tty = sys.stderr.isatty() and not a.quiet
+    progress_shown = False
+
+    def clear_progress() -> None:
+        nonlocal progress_shown
+        if progress_shown:
+            print("\r\033[K", end="", file=sys.stderr, flush=True)
+            progress_shown = False
 
     def report(record: StepRecord) -> None:
-        nonlocal printed
+        nonlocal printed, progress_shown
         results = game.referee.results
         while printed < len(results):
             if not a.quiet:
+                clear_progress()
                 print(results[printed].describe(), flush=True)
             printed += 1
         if tty and round(record.t * 50) % 50 == 0:
             print(
-                f"\r  t = {record.t:5.1f} / {level.time_limit:.0f} s",
+                f"\r\033[K  t = {record.t:5.1f} / {level.time_limit:.0f} s",
                 end="",
                 file=sys.stderr,
                 flush=True,
             )
+            progress_shown = True
 
     if not a.quiet:
         for line in stroke_set.replaced:
@@ -164,13 +265,12 @@ def play(argv: list[str] | None = None) -> int:
         report(r)
 
     if a.trace is not None:
-        with TraceWriter(a.trace) as writer:
+        with TraceWriter(a.trace, game.referee) as writer:
             hooks.insert(0, writer)
             result = _run(game, robot, every, a.viewer)
     else:
         result = _run(game, robot, every, a.viewer)
-    if tty:
-        print("\r", end="", file=sys.stderr)
+    clear_progress()
     report_tail(result, a.quiet)
     if not a.quiet and not any(s.swung for s in robot.shots):
         print(f"no shot was taken: {robot.why_no_shot()}")
@@ -178,11 +278,65 @@ def play(argv: list[str] | None = None) -> int:
         from batter.play.play_report import build_play_report
 
         recorder.save(a.report, result)
-        print(f"wrote {build_play_report(a.report)}")
-    if a.video is not None:
+        page = build_play_report(a.report)
+        if not a.quiet:
+            print(f"wrote {page}")
+    if video is not None and a.video is not None:
         from batter.world.render import write_animation
 
-        print(f"wrote {write_animation(frames, a.video, fps=50 / VIDEO_EVERY)}")
+        written = write_animation(frames, a.video, fps=video.fps)
+        if not a.quiet:
+            print(f"wrote {written}")
+    return 0
+
+
+def play_replay(a: argparse.Namespace) -> int:
+    """``--replay TABLE``: the stroke alone, filmed close up into --video."""
+    from batter.play.replay import Replay, caption_lines
+    from batter.strokes.table import load
+    from batter.world.render import FrameRenderer, caption, write_animation
+
+    for flag, value in (
+        ("--seeds", a.seeds),
+        ("--trace", a.trace),
+        ("--report", a.report),
+        ("--viewer", a.viewer),
+        ("--strokes", a.strokes),
+    ):
+        if value:
+            raise BatterError(f"{flag} is for games; --replay films one stroke alone")
+    if a.video is None:
+        raise BatterError("--replay needs --video FILE.gif (or .mp4) to film the stroke into")
+    video = video_options(a, replay=True)
+    assert video is not None
+    check_output(a.video, "--video", formats=VIDEO_WRITERS)
+    table = load(a.replay)
+    rep = Replay(table)
+    renderer = FrameRenderer(rep.model, video.camera, video.size)
+    frames: list[np.ndarray] = []
+    k = 0
+
+    def film(step: object, data: object) -> None:
+        nonlocal k
+        k += 1
+        if k % video.every == 0:
+            frames.append(caption(renderer.render_data(data), caption_lines(table, step)))  # type: ignore[arg-type]
+
+    steps = rep.run(film)
+    renderer.close()
+    written = write_animation(frames, a.video, fps=video.fps)
+    if not a.quiet:
+        touched = next((s.t for s in steps if s.touched), None)
+        print(
+            f"{table.name}: setup {table.setup_time:.2f} s, "
+            + (
+                f"the ball is struck at {touched:.2f} s"
+                if touched is not None
+                else "the ball is never struck"
+            )
+            + f", {len(steps) * CONTROL_DT:.2f} s filmed"
+        )
+        print(f"wrote {written}")
     return 0
 
 
@@ -207,7 +361,9 @@ def play_seeds(a: argparse.Namespace, spec: GameSpec, replaced: tuple[str, ...])
     if a.report is not None:
         from batter.play.games_report import build_games_report
 
-        print(f"wrote {build_games_report(a.report, spec, rows)}")
+        page = build_games_report(a.report, spec, rows)
+        if not a.quiet:
+            print(f"wrote {page}")
     return 0
 
 
