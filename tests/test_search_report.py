@@ -35,7 +35,9 @@ def with_paths(ys, start=(-1.0, -0.5)):
     """Rollouts whose ball runs straight from the start to (3.5, y)."""
     r = result(ys)
     paths = tuple(
-        np.column_stack([np.linspace(start[0], 3.5, 20), np.linspace(start[1], y, 20), np.zeros(20)])
+        np.column_stack(
+            [np.linspace(start[0], 3.5, 20), np.linspace(start[1], y, 20), np.zeros(20)]
+        )
         for y in ys
     )
     return type(r)(**{**r.__dict__, "paths": paths})
@@ -133,10 +135,15 @@ def trial(number, state, value=None, reason=None, pid=1, params=None, fixed=Fals
 def test_reasons_fall_into_kinds():
     P, F = TrialState.PRUNED, TrialState.FAIL
     assert reason_category(P, "pruned after 8 rollouts") == "stopped by the pruner"
-    assert "READY" in reason_category(P, "from the waiting pose: the move passes 1 cm above the floor")
+    assert "READY" in reason_category(
+        P, "from the waiting pose: the move passes 1 cm above the floor"
+    )
     assert reason_category(P, "contact pose: touches the floor") == "IK: a pose touches the floor"
     assert reason_category(P, "prestroke: did not converge (5 mm)").startswith("IK: no pose")
-    assert reason_category(P, "swing drives joint 4 at 301 deg/s") == "swing over a joint's speed limit"
+    assert (
+        reason_category(P, "swing drives joint 4 at 301 deg/s")
+        == "swing over a joint's speed limit"
+    )
     assert reason_category(F, "diverged") == "failed: diverged"
 
 
@@ -154,7 +161,11 @@ def test_history_data_marks_warm_starts_resumes_and_reasons():
     assert d.best[:, 1].tolist() == [3.0, 2.0, 2.0]
     assert d.stopped.tolist() == [[3.0, 5.0]]
     assert d.pruned == ((1, "IK: a pose touches the floor"), (5, "failed: diverged"))
-    assert d.kinds == {"IK: a pose touches the floor": 1, "stopped by the pruner": 1, "failed: diverged": 1}
+    assert d.kinds == {
+        "IK: a pose touches the floor": 1,
+        "stopped by the pruner": 1,
+        "failed: diverged": 1,
+    }
     assert d.warm == (0,)
     assert d.joined == (3,)  # a second process's first trial: where the run was resumed
 
@@ -208,8 +219,12 @@ def test_parallel_data_scales_each_parameter_to_its_range():
 def test_remeasure_data_pairs_each_candidate_with_its_trial():
     a = table("search_left", [0.5] * 4)
     b = table("search_left_2", [0.4] * 4)
-    a = type(a)(**{**a.__dict__, "cost": {"total": 0.9}, "provenance": {"trial": 7}, "rollouts": 64})
-    b = type(b)(**{**b.__dict__, "cost": {"total": 1.1}, "provenance": {"trial": 3}, "rollouts": 64})
+    a = type(a)(
+        **{**a.__dict__, "cost": {"total": 0.9}, "provenance": {"trial": 7}, "rollouts": 64}
+    )
+    b = type(b)(
+        **{**b.__dict__, "cost": {"total": 1.1}, "provenance": {"trial": 3}, "rollouts": 64}
+    )
     trials = [trial(3, TrialState.COMPLETE, 0.7), trial(7, TrialState.COMPLETE, 0.8)]
     d = remeasure_data([a, b], trials, 8)
     assert d.trials == (7, 3)
@@ -246,7 +261,24 @@ def test_a_run_summary_reads_back_what_it_wrote():
     cfg = SearchConfig("left", 0.6, trials=10)
     w = Standing("search_left", 0.5, 0.55, 0.03, 1.0)
     v = judge("left", 0.6, w, Standing("hand_left", 0.8, math.nan, math.nan, 0.0), None, 10, "T")
-    s = RunSummary(cfg, "st", 10, 6, 3, 4.0, 1.0, False, 0.4, "search_left", {"total": 0.5}, 0, "ready", {}, v, 1)
+    s = RunSummary(
+        cfg,
+        "st",
+        10,
+        6,
+        3,
+        4.0,
+        1.0,
+        False,
+        0.4,
+        "search_left",
+        {"total": 0.5},
+        0,
+        "ready",
+        {},
+        v,
+        1,
+    )
     import json
 
     back = RunSummary.from_json(json.loads(json.dumps(s.to_json(), allow_nan=False)), "x")
@@ -263,3 +295,9 @@ def test_a_sets_crossings_are_each_against_the_strokes_own_aim():
     assert d.xlim[0] == pytest.approx(-d.xlim[1]) and d.xlim[1] >= 0.1  # the widest offset
     same = crossing_data(["a", "b"], [result([0.5]), result([0.4])], [0.6, 0.6])
     assert not same.relative and same.xlim[0] < -1.0  # a search's candidates: one absolute axis
+
+
+def test_a_comparison_fan_draws_every_mean_path():
+    rs = [with_paths([0.6]), with_paths([0.2])]
+    assert fan_data(["a", "b"], rs, winner=0).means == ()
+    assert fan_data(["a", "b"], rs, winner=0, means=True).means == (0, 1)

@@ -63,6 +63,8 @@ class FanData:
     """The order the strokes are drawn in: the winner last, on top."""
     ylim: tuple[float, float]
     """y range shown (m): every path, target and goal post, with a margin."""
+    means: tuple[int, ...] = ()
+    """Strokes whose mean path is drawn over every path (the winner's always is)."""
 
 
 def fan_data(
@@ -71,17 +73,20 @@ def fan_data(
     max_paths: int = 32,
     targets: list[float | None] | None = None,
     winner: int | None = None,
+    means: bool = False,
 ) -> FanData:
+    """``means``: draw every stroke's mean path over all the paths, so that a stroke drawn
+    under the winner still shows."""
     paths = tuple(tuple(p[:, :2] for p in r.paths[:max_paths] if len(p)) for r in results)
     tg = tuple(targets) if targets is not None else tuple(None for _ in names)
-    means = []
+    mean_paths = []
     for r in results:
         rows = [BALL_START[:2]]
         for i, x in enumerate(LINES_X):
             y = r.cross_y[:, i]
             ok = np.isfinite(y)
             rows.append(np.array([x, float(y[ok].mean()) if ok.any() else np.nan]))
-        means.append(np.array(rows))
+        mean_paths.append(np.array(rows))
     order = [i for i in range(len(names)) if i != winner] + ([winner] if winner is not None else [])
     ys = [float(BALL_START[1]), *(y for lo, hi in POSTS_Y for y in (lo, hi))]
     ys += _finite([t for t in tg if t is not None])
@@ -96,11 +101,12 @@ def fan_data(
         tuple(names),
         paths,
         tuple(r.cross_y for r in results),
-        tuple(means),
+        tuple(mean_paths),
         tg,
         winner,
         tuple(order),
         (lo, hi),
+        tuple(range(len(names))) if means else (),
     )
 
 
@@ -131,11 +137,11 @@ def draw_field(ax: plt.Axes, ylim: tuple[float, float]) -> None:
         )
     )
     ax.text(
-        GOAL_LINE_X + 0.58,
+        GOAL_LINE_X + 0.62,
         ylim[0] + 0.04,
-        "goal line x = 3.25 m, posts at its ends;\ndotted: the scoring box",
+        "goal line x = 3.25 m, posts at its ends",
         rotation=90,
-        ha="left",
+        ha="center",
         va="bottom",
         fontsize=7,
         color=colour,
@@ -168,7 +174,7 @@ def draw_fan(data: FanData, path: Path, title: str = "") -> Path:
     for j in data.order:
         name, paths, colour = data.names[j], data.paths[j], colours[j]
         mine = j == data.winner
-        label = f"{name} (winner)" if mine else name
+        label = f"{name} (winner)" if mine and "winner" not in name else name
         for k, p in enumerate(paths):
             ax.plot(
                 p[:, 0],
@@ -190,6 +196,9 @@ def draw_fan(data: FanData, path: Path, title: str = "") -> Path:
                 zorder=6,
                 label="winner's mean path",
             )
+        elif j in data.means:
+            ax.plot(m[:, 0], m[:, 1], color="black", lw=3.2, zorder=5)
+            ax.plot(m[:, 0], m[:, 1], color=colour, lw=2.0, zorder=5, label=f"{name}: mean path")
         t = data.targets[j]
         if t is not None:
             ax.plot(

@@ -801,7 +801,8 @@ def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> s
         f"{html.escape(cfg.pruner)}, seed {cfg.seed}; {warm}; {resumed}. "
         f"{s.seconds:.1f} s of search, {s.eval_seconds:.1f} s to measure the top again.</p>"
         f"<p><b>Rest poses.</b> The search started its strokes from <b>{cfg.rest.upper()}</b>; "
-        f"the top {cfg.top_k} were then measured again from <b>{s.measured_from.upper()}</b>, "
+        f"the best {min(cfg.top_k, s.complete)} were then measured again from "
+        f"<b>{s.measured_from.upper()}</b>, "
         "the pose the robot waits in, with "
         f"{cfg.rollouts if s.interrupted else max(cfg.eval_rollouts, cfg.rollouts)} fresh "
         f"rollouts (seed {cfg.seed + 1}). Every table and figure below is that measurement, "
@@ -832,7 +833,10 @@ def _tables(folder: RunFolder, names: list[str]) -> dict[str, StrokeTable]:
 def winner_html(w: StrokeTable, rel: str) -> str:
     params = w.provenance.get("params", {})
     p = (
-        ", ".join(f"{k} {float(v):.3f} {PARAM_UNITS.get(k, '')}" for k, v in params.items())
+        ", ".join(
+            f"{k} {float(v):{'.0f' if k == 'frames' else '.3f'}} {PARAM_UNITS.get(k, '')}"
+            for k, v in params.items()
+        )
         if isinstance(params, dict)
         else ""
     )
@@ -965,6 +969,7 @@ def baseline_html(
             max_paths=24,
             targets=[target_y] + [None] * (len(entries) - 1),
             winner=0,
+            means=True,
         ),
         out / "baseline.png",
         "the winner against the hand-tuned and the shipped stroke for this target, same draws",
