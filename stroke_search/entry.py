@@ -17,3 +17,7 @@ def report() -> int:
 
 def remeasure() -> int:
     return launch("batter-remeasure", "stroke_search.commands.remeasure")
+
+
+def calibrate() -> int:
+    return launch("batter-calibrate", "stroke_search.commands.calibrate")

@@ -2,7 +2,7 @@
 
 batter-play --level hard [--seed N | --seeds A:B [--jobs N]] [--rules final|report]
             [--trace FILE.csv] [--omniscient] [--strokes DIR|TABLE ...] [--viewer]
-            [--report DIR] [--video FILE [--video-size WxH] [--video-camera NAME]
+            [--report DIR] [--physics FILE] [--video FILE [--video-size WxH] [--video-camera NAME]
             [--video-fps N]] [--quiet]
 batter-play --replay TABLE.json --video FILE [--video-size WxH] [--video-camera NAME]
             [--challenge none|camera|encoders|ground|all] [--camera-bias PX[,PY]]
@@ -32,6 +32,7 @@ from batter.world.challenges import CHALLENGES, Challenge, get_challenge
 from batter.world.game import Game, GameResult, StepRecord
 from batter.world.levels import LEVEL_NAMES, RULES, get_level
 from batter.world.model import CONTROL_DT
+from batter.world.physics import read_physics
 from batter.world.referee import MAX_BALLS
 
 PROG = "batter-play"
@@ -71,6 +72,12 @@ def parser() -> ArgumentParser:
         "--viewer", action="store_true", help="watch in MuJoCo's viewer; 'u' toggles user mode"
     )
     ap.add_argument("--report", type=Path, help="write a play report (HTML + PNG) into this folder")
+    ap.add_argument(
+        "--physics",
+        type=Path,
+        metavar="FILE",
+        help="play in a calibrated world: a batter-calibrate physics file (contacts, servo)",
+    )
     ap.add_argument("--video", type=Path, help="render the game offscreen into this .gif or .mp4")
     ap.add_argument(
         "--video-size",
@@ -189,7 +196,18 @@ def play(argv: list[str] | None = None) -> int:
         check_output(a.report, "--report", directory=True)
     sources = [str(p) for p in (a.strokes or [default_dir(a.challenge)])]
     stroke_set = load_set([Path(s) for s in sources])
-    spec = GameSpec(level.name, level.rules, a.seed, tuple(sources), challenge, a.omniscient)
+    physics = read_physics(a.physics) if a.physics is not None else None
+    spec = GameSpec(
+        level.name,
+        level.rules,
+        a.seed,
+        tuple(sources),
+        challenge,
+        a.omniscient,
+        physics.world if physics is not None else None,
+    )
+    if physics is not None and not a.quiet:
+        print(f"physics: {physics.path} (sha256 {physics.sha256[:12]})")
     if a.seeds is not None:
         return play_seeds(a, spec, stroke_set.replaced)
     game, robot = new_game(spec)

@@ -18,6 +18,7 @@ from batter.strokes.mix import load_set
 from batter.world.challenges import Challenge
 from batter.world.game import Game, GameResult
 from batter.world.levels import get_level
+from batter.world.physics import WorldPhysics
 from batter.world.referee import MAX_BALLS, Outcome
 
 MAX_GAMES = 10_000
@@ -35,12 +36,23 @@ class GameSpec:
     """Stroke sources, mixed in order."""
     challenge: Challenge
     omniscient: bool = False
+    physics: WorldPhysics | None = None
+    """The world's physics (a calibrated world's, ``--physics``); None is ours."""
 
 
 def new_game(spec: GameSpec) -> tuple[Game, Robot]:
     level = get_level(spec.level, spec.rules)
     robot = Robot(load_set([Path(s) for s in spec.strokes]).tables, level)
-    game = Game(level, robot, seed=spec.seed, omniscient=spec.omniscient, challenge=spec.challenge)
+    world = spec.physics or WorldPhysics()
+    game = Game(
+        level,
+        robot,
+        seed=spec.seed,
+        omniscient=spec.omniscient,
+        challenge=spec.challenge,
+        contacts=world.contacts,
+        servo_gain=world.servo_gain,
+    )
     return game, robot
 
 

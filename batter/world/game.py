@@ -36,6 +36,7 @@ from batter.world.model import (
     scene_spec,
     servo_ctrl,
 )
+from batter.world.physics import scale_servo
 from batter.world.referee import BallResult, Penalties, Referee
 
 # Camera-axis extents of the objects' bounding boxes: (image x = world y, image y = world z).
@@ -103,7 +104,10 @@ class Game:
         contacts: ContactParams | None = None,
         physics_dt: float = PHYSICS_DT,
         challenge: Challenge | None = None,
+        servo_gain: float = 1.0,
     ) -> None:
+        """``contacts`` and ``servo_gain`` (a factor on every servo gain) are the world's
+        physics; a calibrated world's come from its physics file (``batter.world.physics``)."""
         self.level = level
         self.controller = controller
         self.seed = seed
@@ -114,6 +118,8 @@ class Game:
         if self.draw.terrain.bumps:
             ground.add_bumps(spec)
         self.model = compile_spec(spec, contacts, physics_dt)
+        if servo_gain != 1.0:
+            scale_servo(self.model, servo_gain)
         ground.write(self.model, self.draw.terrain)
         self._tilted = self.draw.terrain.tilt_deg > 0
         self._offpad_gravity = self.draw.terrain.gravity

@@ -1,0 +1,309 @@
+"""``batter-calibrate``: fit our world's physics to ball paths seen elsewhere, and the
+observations it fits.
+
+batter-calibrate OBS.csv --strokes DIR [--params all|NAME,...] [--holdout auto|none|STROKE,...]
+                 [--out DIR] [--trials N] [--draws K] [--jitter MM] [--seed N] [--quiet]
+batter-calibrate convert TRACE.csv --report DIR --out OBS.csv [--strokes DIR] [--prefix P]
+batter-calibrate synth --strokes DIR --out OBS.csv [--set NAME=VALUE ...] [--only STROKE,...]
+                 [--shots N] [--rate HZ] [--noise M] [--jitter MM] [--seed N]
+
+The first form writes ``<out>/physics.json`` (``batter-play --physics``, ``batter-search
+--physics``) and ``<out>/report/index.html``. ``convert`` turns a game's ``batter-play
+--trace`` and ``--report`` into observations; ``synth`` observes a world of our own with its
+physics changed (``--set``), a calibration's test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import sys
+from pathlib import Path
+
+from batter.base.atomic import check_output
+from batter.base.cli import ArgumentParser, add_seed, bounded_int, finite_float, run
+from batter.base.errors import BatterError
+from batter.play.observations import Shot, read_observations, write_observations
+from batter.strokes.table import StrokeTable, load_dir
+from batter.world.physics import PARAMETERS, WorldPhysics
+
+PROG = "batter-calibrate"
+SUBCOMMANDS = ("convert", "synth")
+MAX_TRIALS = 20_000
+MAX_DRAWS = 64
+
+
+def fit_parser() -> ArgumentParser:
+    ap = ArgumentParser(
+        prog=PROG,
+        description="Fit the world's physics so that rollouts of the observed strokes reproduce "
+        "the observed ball paths. Subcommands: convert (a game's trace into observations), "
+        "synth (observations of a changed world of our own).",
+    )
+    ap.add_argument("observations", type=Path, help="observation CSV (shot,stroke,t,ball_x,...)")
+    ap.add_argument("--strokes", type=Path, required=True, help="the stroke tables played")
+    ap.add_argument(
+        "--params",
+        default="all",
+        help=f"parameters to fit, comma-separated, or all ({', '.join(PARAMETERS)})",
+    )
+    ap.add_argument(
+        "--holdout",
+        default="auto",
+        help="strokes whose shots are predicted, not fitted: auto (the later half of the strokes "
+        "by name; every third shot if one stroke), none, or STROKE,STROKE",
+    )
+    ap.add_argument(
+        "--out", type=Path, help="output folder (default runs/calibrate-<observations>)"
+    )
+    ap.add_argument(
+        "--trials", type=bounded_int(8, MAX_TRIALS), default=320, help="candidate worlds searched"
+    )
+    ap.add_argument(
+        "--draws",
+        type=bounded_int(1, MAX_DRAWS),
+        default=4,
+        help="rollouts per stroke and world, their mean the prediction (default 4)",
+    )
+    ap.add_argument(
+        "--jitter",
+        type=finite_float,
+        default=1.0,
+        help="ball placement spread of those rollouts, mm (default 1)",
+    )
+    add_seed(ap, 0)
+    ap.add_argument("--quiet", action="store_true", help="print only the parameters")
+    return ap
+
+
+def convert_parser() -> ArgumentParser:
+    ap = ArgumentParser(
+        prog=f"{PROG} convert",
+        description="Turn a game's batter-play --trace CSV and --report folder into observations.",
+    )
+    ap.add_argument("trace", type=Path, help="batter-play --trace output")
+    ap.add_argument("--report", type=Path, required=True, help="batter-play --report folder")
+    ap.add_argument("--out", type=Path, required=True, help="observation CSV to write")
+    ap.add_argument(
+        "--strokes",
+        type=Path,
+        help="the game's stroke tables: shots whose swing was late are left out",
+    )
+    ap.add_argument("--prefix", default="", help="shot names' prefix (default s<seed>-)")
+    return ap
+
+
+def synth_parser() -> ArgumentParser:
+    ap = ArgumentParser(
+        prog=f"{PROG} synth",
+        description="Observe strokes in our world with its physics changed: rollouts seen by a "
+        "camera with Gaussian noise.",
+    )
+    ap.add_argument("--strokes", type=Path, required=True, help="stroke tables to play")
+    ap.add_argument("--out", type=Path, required=True, help="observation CSV to write")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help=f"a changed parameter (repeatable): {', '.join(PARAMETERS)}",
+    )
+    ap.add_argument("--only", help="strokes to play, comma-separated (default all)")
+    ap.add_argument("--shots", type=bounded_int(1, 100), default=4, help="shots per stroke")
+    ap.add_argument("--rate", type=finite_float, default=50.0, help="camera rate, Hz (default 50)")
+    ap.add_argument(
+        "--noise", type=finite_float, default=0.01, help="camera noise, m (default 0.01)"
+    )
+    ap.add_argument(
+        "--jitter", type=finite_float, default=1.0, help="ball placement spread, mm (default 1)"
+    )
+    add_seed(ap, 0)
+    return ap
+
+
+def _jitter(mm: float) -> float:
+    if not 0.0 <= mm <= 50.0:
+        raise BatterError(f"--jitter {mm} mm must be within 0..50")
+    return mm / 1000.0
+
+
+def parse_params(text: str) -> tuple[str, ...]:
+    if text.strip() == "all":
+        return tuple(PARAMETERS)
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    for n in names:
+        if n not in PARAMETERS:
+            raise BatterError(
+                f"--params: unknown parameter {n!r}; choose from {', '.join(PARAMETERS)}"
+            )
+    if not names or len(set(names)) != len(names):
+        raise BatterError("--params must name each parameter once")
+    return names
+
+
+def split_holdout(shots: list[Shot], spec: str) -> set[str]:
+    """Names of the held-out shots."""
+    strokes = sorted({s.stroke for s in shots})
+    if spec == "none":
+        return set()
+    if spec == "auto":
+        if len(strokes) >= 2:
+            held = set(strokes[len(strokes) - len(strokes) // 2 :])
+            return {s.name for s in shots if s.stroke in held}
+        return {s.name for k, s in enumerate(shots) if k % 3 == 2}
+    held = {n.strip() for n in spec.split(",") if n.strip()}
+    unknown = held - set(strokes)
+    if unknown:
+        raise BatterError(
+            f"--holdout: no shots of {', '.join(sorted(unknown))} in the observations"
+        )
+    return {s.name for s in shots if s.stroke in held}
+
+
+def fit(argv: list[str]) -> int:
+    import optuna
+
+    from stroke_search.engine.world_paths import WorldRollouts
+    from stroke_search.loop.calib_file import physics_json, write_physics
+    from stroke_search.loop.calib_fit import FitSettings, calibrate
+    from stroke_search.loop.calib_holdout import shot_errors, summarize
+    from stroke_search.loop.calib_problem import CalibrationProblem
+    from stroke_search.loop.calib_report import build_report
+
+    a = fit_parser().parse_args(argv)
+    names = parse_params(a.params)
+    jitter = _jitter(a.jitter)
+    out: Path = a.out or Path("runs") / f"calibrate-{a.observations.stem}"
+    check_output(out, "--out", directory=True)
+    shots = read_observations(a.observations)
+    tables = {t.name: t for t in load_dir(a.strokes)}
+    missing = sorted({s.stroke for s in shots} - set(tables))
+    if missing:
+        raise BatterError(f"the observations play strokes not in {a.strokes}: {', '.join(missing)}")
+    held = split_holdout(shots, a.holdout)
+    fitted_shots = [s for s in shots if s.name not in held]
+    if not fitted_shots:
+        raise BatterError("--holdout leaves no shots to fit")
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    played = sorted({s.stroke for s in shots})
+    fit_strokes = sorted({s.stroke for s in fitted_shots})
+    rollouts = WorldRollouts([tables[n] for n in fit_strokes], a.draws, jitter, a.seed)
+    problem = CalibrationProblem(fitted_shots, dict(tables), names, rollouts)
+    if not a.quiet:
+        print(
+            f"fitting {', '.join(names)} to {len(fitted_shots)} shots of {', '.join(fit_strokes)}; "
+            f"{len(held)} shots held out",
+            file=sys.stderr,
+        )
+    c = calibrate(problem, FitSettings(trials=a.trials, seed=a.seed))
+    every = WorldRollouts([tables[n] for n in played], a.draws, jitter, a.seed)
+    before, after = every.predict([WorldPhysics(), c.world])
+    errors = shot_errors(shots, held, before, after)
+    summary = summarize([e for e in errors if e.held_out])
+    info = {
+        "observations": str(a.observations),
+        "observations_sha256": hashlib.sha256(a.observations.read_bytes()).hexdigest(),
+        "strokes": str(a.strokes),
+        "fitted_strokes": fit_strokes,
+        "held_out_strokes": sorted({s.stroke for s in shots if s.name in held}),
+        "draws": a.draws,
+        "jitter_m": jitter,
+        "seed": a.seed,
+    }
+    physics = out / "physics.json"
+    write_physics(physics, physics_json(c, errors, summary, info))
+    page = build_report(
+        out / "report",
+        c,
+        shots,
+        held,
+        before,
+        after,
+        errors,
+        summary,
+        f"Calibration: {a.observations.name}",
+    )
+    for p in c.parameters:
+        state = "" if p.determined else "  (undetermined: kept at ours)"
+        print(
+            f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {PARAMETERS[p.name].unit:6s} ours {p.nominal:.4g}{state}"
+        )
+    if not a.quiet:
+        print(
+            f"fitted shots: position RMS {c.nominal.rms_m * 100:.1f} cm in our world, "
+            f"{c.fitted.rms_m * 100:.1f} cm calibrated"
+        )
+        if summary.read:
+            print(
+                f"held-out shots ({summary.read}): goal-line y error {summary.y_before * 100:.1f} -> "
+                f"{summary.y_after * 100:.1f} cm, time at x = 3.25 {summary.t_before:.3f} -> "
+                f"{summary.t_after:.3f} s (mean absolute)"
+            )
+        print(f"wrote {physics}")
+        print(f"wrote {page}")
+    return 0
+
+
+def convert_cmd(argv: list[str]) -> int:
+    from batter.play.trace_shots import convert
+
+    a = convert_parser().parse_args(argv)
+    check_output(a.out, "--out")
+    strokes: list[StrokeTable] | None = load_dir(a.strokes) if a.strokes else None
+    result = convert(a.trace, a.report, strokes, a.prefix)
+    if not result.shots:
+        raise BatterError(f"no shots in {a.trace}: " + ("; ".join(result.skipped) or "no swing"))
+    write_observations(a.out, list(result.shots))
+    for line in result.skipped:
+        print(f"{PROG}: note: left out {line}", file=sys.stderr)
+    samples = sum(s.n for s in result.shots)
+    print(f"wrote {a.out}: {len(result.shots)} shots, {samples} samples")
+    return 0
+
+
+def synth_cmd(argv: list[str]) -> int:
+    from stroke_search.loop.synthetic import Camera, changed_world, synthetic_shots
+
+    a = synth_parser().parse_args(argv)
+    check_output(a.out, "--out")
+    changes: dict[str, float] = {}
+    for item in a.set:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise BatterError(f"--set {item!r} must be NAME=VALUE")
+        try:
+            changes[name.strip()] = finite_float(value)
+        except argparse.ArgumentTypeError as e:
+            raise BatterError(f"--set {item!r}: {e}") from None
+    world = changed_world(changes)
+    tables = load_dir(a.strokes)
+    if a.only:
+        wanted = [n.strip() for n in a.only.split(",") if n.strip()]
+        by_name = {t.name: t for t in tables}
+        unknown = [n for n in wanted if n not in by_name]
+        if unknown:
+            raise BatterError(f"--only: no stroke {', '.join(unknown)} in {a.strokes}")
+        tables = [by_name[n] for n in wanted]
+    shots = synthetic_shots(
+        world, list(tables), a.shots, Camera(a.rate, a.noise), a.seed, _jitter(a.jitter)
+    )
+    write_observations(a.out, shots)
+    print(f"wrote {a.out}: {len(shots)} shots of {len(tables)} strokes")
+    return 0
+
+
+def calibrate_main(argv: list[str]) -> int:
+    if argv and argv[0] == "convert":
+        return convert_cmd(argv[1:])
+    if argv and argv[0] == "synth":
+        return synth_cmd(argv[1:])
+    return fit(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = list(sys.argv[1:] if argv is None else argv)
+    return run(PROG, lambda: calibrate_main(args))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

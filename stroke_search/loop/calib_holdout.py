@@ -1,0 +1,160 @@
+"""How well a world predicts shots: the goal-line y and time of each observed shot against what
+the world's rollouts of its stroke say, before (our world) and after calibration.
+
+An observed shot's goal-line crossing is read off its samples near the line: a straight line
+fitted to x(t) and y(t) over the samples within ``WINDOW`` of x = 3.25 (a ball there rolls
+straight at nearly constant speed), solved for x = 3.25. A shot with fewer than two such
+samples, or none within ``WINDOW`` past its last, has no observed crossing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from batter.play.observations import Shot
+from batter.world.model import GOAL_LINE_X
+from stroke_search.engine.world_paths import Prediction
+from stroke_search.loop.calib_problem import usable
+
+WINDOW = 0.6
+"""Samples within this distance of the goal line (m) make its observed crossing."""
+
+
+def observed_crossing(shot: Shot, x_line: float = GOAL_LINE_X) -> tuple[float, float]:
+    """(time (s), y (m)) at which ``shot`` crosses x = ``x_line``; NaN if it cannot be read."""
+    x = shot.position[:, 0]
+    near = np.abs(x - x_line) <= WINDOW
+    # Only the approach: samples after the ball came back (a rebound) do not count.
+    first_far = np.flatnonzero(x > x_line + WINDOW)
+    if first_far.size:
+        near[first_far[0] :] = False
+    if near.sum() < 2 or x[near].max() < x_line - WINDOW / 2:
+        return math.nan, math.nan
+    t, xs, ys = shot.t[near], x[near], shot.position[near, 1]
+    bx, ax = np.polyfit(t, xs, 1)
+    if bx <= 0.05:
+        return math.nan, math.nan
+    tc = (x_line - ax) / bx
+    by, ay = np.polyfit(t, ys, 1)
+    return float(tc), float(ay + by * tc)
+
+
+@dataclass(frozen=True)
+class ShotError:
+    """One shot's goal-line crossing, observed and predicted by two worlds."""
+
+    shot: str
+    stroke: str
+    held_out: bool
+    observed_t: float
+    """Observed time of the goal-line crossing from the decision (s); NaN if unread."""
+    observed_y: float
+    """Observed y there (m)."""
+    before_t: float
+    """Predicted by our world (s); NaN if its balls never got there."""
+    before_y: float
+    after_t: float
+    """Predicted by the calibrated world (s)."""
+    after_y: float
+    rms_before: float
+    """RMS position error of the shot's samples in our world (m, per coordinate)."""
+    rms_after: float
+    """In the calibrated world (m)."""
+
+    @property
+    def dy_before(self) -> float:
+        return self.before_y - self.observed_y
+
+    @property
+    def dy_after(self) -> float:
+        return self.after_y - self.observed_y
+
+    @property
+    def dt_before(self) -> float:
+        return self.before_t - self.observed_t
+
+    @property
+    def dt_after(self) -> float:
+        return self.after_t - self.observed_t
+
+
+def _rms(shot: Shot, keep: np.ndarray, p: Prediction) -> float:
+    d = p.path.at(shot.t[keep]) - shot.position[keep]
+    return float(np.sqrt(np.mean(d**2))) if keep.any() else math.nan
+
+
+def shot_errors(
+    shots: list[Shot],
+    held_out: set[str],
+    before: dict[str, Prediction],
+    after: dict[str, Prediction],
+) -> list[ShotError]:
+    out = []
+    for s in shots:
+        t, y = observed_crossing(s)
+        b, a = before[s.stroke], after[s.stroke]
+        keep = usable(s)
+        out.append(
+            ShotError(
+                s.name,
+                s.stroke,
+                s.name in held_out,
+                t,
+                y,
+                float(b.cross_t[-1]),
+                float(b.cross_y[-1]),
+                float(a.cross_t[-1]),
+                float(a.cross_y[-1]),
+                _rms(s, keep, b),
+                _rms(s, keep, a),
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Worst and mean absolute goal-line errors of a set of shots (NaN where none were read)."""
+
+    shots: int
+    read: int
+    """Shots whose crossing was read and predicted by both worlds."""
+    y_before: float
+    """Mean |predicted - observed| goal-line y in our world (m)."""
+    y_after: float
+    t_before: float
+    """Mean |predicted - observed| time at x = 3.25 in our world (s)."""
+    t_after: float
+    y_worst_after: float
+    t_worst_after: float
+
+
+def summarize(errors: list[ShotError]) -> Summary:
+    ok = [
+        e
+        for e in errors
+        if all(
+            math.isfinite(v)
+            for v in (e.observed_t, e.observed_y, e.before_t, e.after_t, e.before_y, e.after_y)
+        )
+    ]
+
+    def mean(vals: list[float]) -> float:
+        return float(np.mean(np.abs(vals))) if vals else math.nan
+
+    def worst(vals: list[float]) -> float:
+        return float(np.max(np.abs(vals))) if vals else math.nan
+
+    return Summary(
+        len(errors),
+        len(ok),
+        mean([e.dy_before for e in ok]),
+        mean([e.dy_after for e in ok]),
+        mean([e.dt_before for e in ok]),
+        mean([e.dt_after for e in ok]),
+        worst([e.dy_after for e in ok]),
+        worst([e.dt_after for e in ok]),
+    )
