@@ -254,3 +254,23 @@ def test_ball_lines_clear_the_progress_line_and_quiet_is_quiet(tmp_path, monkeyp
     assert play_main([*args, "--video", str(tmp_path / "v.gif"), "--video-fps", "1"]) == 0
     assert re.fullmatch(r"score: [0-9.]+/100\n", quiet.getvalue()), quiet.getvalue()
     assert (tmp_path / "r" / "index.html").is_file() and (tmp_path / "v.gif").is_file()
+
+
+# --- many games --------------------------------------------------------------------------------
+
+
+def test_the_games_figure_stacks_each_games_balls_by_outcome(tmp_path):
+    import math
+
+    from batter.play.evaluate import GameRow, GameSpec
+    from batter.play.games_report import build_games_report, games_figure, rebuild_games_report
+    from batter.world.challenges import get_challenge
+
+    rows = [GameRow(0, 90.0, 9, 1, 0, 0, 0.0, 4.2), GameRow(1, 60.0, 6, 1, 2, 1, 0.5, math.nan)]
+    d = games_figure(rows)
+    assert d.seeds == (0, 1)
+    assert d.counts == {"goals": (9, 6), "blocked": (1, 1), "wide": (0, 2), "unplayed": (0, 1)}
+    assert all(sum(c[k] for c in d.counts.values()) <= 10 for k in range(2))
+    spec = GameSpec("hard", "final", 0, ("strokes",), get_challenge("none"))
+    page = build_games_report(tmp_path, spec, rows)
+    assert "never" in page.read_text() and rebuild_games_report(tmp_path) == page

@@ -53,7 +53,8 @@ def draw_games(data: GamesFigure, path: Path) -> Path:
         v = np.array(data.counts[k], dtype=float)
         ax.bar(x, v, bottom=bottom, color=colour, label=k, width=0.8)
         bottom += v
-    ax.set_xticks(x, [str(s) for s in data.seeds], fontsize=7, rotation=90)
+    many = len(data.seeds) > 20
+    ax.set_xticks(x, [str(s) for s in data.seeds], fontsize=7, rotation=90 if many else 0)
     ax.set_xlabel("seed")
     ax.set_ylabel("balls")
     ax.set_ylim(0, MAX_BALLS + 0.5)

@@ -128,23 +128,20 @@ def draw_field(ax: plt.Axes, ylim: tuple[float, float]) -> None:
         )
     r_hi, l_lo = POSTS_Y[0][1], POSTS_Y[1][0]
     colour = (0.4, 0.3, 0.2)
-    ax.plot([GOAL_LINE_X, GOAL_LINE_X], [r_hi, l_lo], color=colour, lw=2.5, zorder=2)
+    ax.plot(
+        [GOAL_LINE_X, GOAL_LINE_X],
+        [r_hi, l_lo],
+        color=colour,
+        lw=2.5,
+        zorder=2,
+        label="goal line, x = 3.25 m",
+    )
     for lo, hi in POSTS_Y:
         ax.add_patch(plt.Rectangle((GOAL_LINE_X, lo), 0.05, hi - lo, color=colour, zorder=3, lw=0))
     ax.add_patch(
         plt.Rectangle(
             (GOAL_LINE_X, -1.0), 0.5, 2.0, fill=False, ec=colour, lw=0.8, ls=":", zorder=2
         )
-    )
-    ax.text(
-        GOAL_LINE_X + 0.62,
-        ylim[0] + 0.04,
-        "goal line x = 3.25 m, posts at its ends",
-        rotation=90,
-        ha="center",
-        va="bottom",
-        fontsize=7,
-        color=colour,
     )
     ax.plot(*BALL_START[:2], "o", color="red", ms=6, zorder=5)
     ax.annotate(
