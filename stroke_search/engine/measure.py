@@ -12,9 +12,11 @@ from batter.base.errors import BatterError
 from batter.strokes.motion import program_setpoints
 from batter.strokes.table import LINES_X, Crossing, Stroke, StrokeTable
 from batter.world.interface import Setpoint
+from batter.world.physics import WorldPhysics
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.outcomes import SCORED, RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.engine.world_noise import world_perturbations
 
 
 def programs(specs: list[Stroke]) -> list[list[Setpoint]]:
@@ -78,10 +80,16 @@ def measure(
     seed: int,
     provenance: dict[str, object] | None = None,
     costs: list[dict[str, float]] | None = None,
+    world: WorldPhysics | None = None,
 ) -> tuple[list[StrokeTable], list[RolloutResult]]:
-    """Roll every spec out ``rollouts`` times under ``noise`` and build its table."""
+    """Roll every spec out ``rollouts`` times under ``noise`` and build its table; in a
+    calibrated ``world``, the preset spreads about it (``world_noise``)."""
     check_rest(engine, specs)
-    perts = engine.perturbations(rollouts, get_preset(noise), seed)
+    perts = (
+        world_perturbations(rollouts, get_preset(noise), seed, world)
+        if world is not None
+        else engine.perturbations(rollouts, get_preset(noise), seed)
+    )
     results = engine.run(programs(specs), perts, [s.swing_start for s in specs])
     tables = []
     for k, (s, r) in enumerate(zip(specs, results, strict=True)):

@@ -45,6 +45,7 @@ STUDY_FIELDS = (
     "eval_rollouts",
     "warm_start",
     "pruner",
+    "physics_sha256",
 )
 """Fields that define a study: a resumed run must agree with its first run on each of them.
 The trial budget and the batch size may change on resume."""
@@ -75,6 +76,11 @@ class SearchConfig:
     """Stroke parameters tried first in a new study (from earlier winners' tables)."""
     pruner: str = "none"
     """How trials are stopped early on their first rollouts (stroke_search.loop.pruning)."""
+    physics: str | None = None
+    """The physics file of the world searched in (``batter-calibrate``), as given; None is
+    ours. Its content, not its path, defines the study (``physics_sha256``)."""
+    physics_sha256: str | None = None
+    """SHA-256 of that file when the search began."""
 
     def __post_init__(self) -> None:
         for name, value, hi in (
@@ -96,6 +102,8 @@ class SearchConfig:
         choose("sampler", self.sampler, SAMPLERS)
         choose("rest pose", self.rest, RESTS)
         choose("pruner", self.pruner, PRUNERS)
+        if (self.physics is None) != (self.physics_sha256 is None):
+            raise BatterError("a search's physics file and its SHA-256 go together")
 
     @property
     def study_name(self) -> str:
@@ -104,6 +112,7 @@ class SearchConfig:
             f"{self.target}-{self.sampler}-{self.noise}-r{self.rollouts}-s{self.seed}"
             f"-{self.rest}-y{self.target_y!r}"
             + ("" if self.pruner == "none" else f"-{self.pruner}")
+            + ("" if self.physics_sha256 is None else f"-w{self.physics_sha256[:12]}")
         )
 
     def to_json(self) -> dict[str, Any]:

@@ -15,10 +15,12 @@ from optuna.trial import TrialState
 
 from batter.base.errors import BatterError
 from batter.strokes.table import Stroke, StrokeTable, save
+from batter.world.physics import WorldPhysics, read_physics
 from stroke_search.engine.measure import measure, programs
 from stroke_search.engine.noise import Perturbation, get_preset
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.engine.world_noise import world_perturbations
 from stroke_search.loop import workers
 from stroke_search.loop.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.loop.config import PLAY_REST, RESTS, SearchConfig
@@ -71,6 +73,20 @@ def params_of(trial: optuna.trial.FrozenTrial | optuna.Trial) -> StrokeParams:
     return StrokeParams(**p)
 
 
+def search_world(cfg: SearchConfig) -> WorldPhysics | None:
+    """The calibrated world a search runs in (``--physics``), as it was when the search began:
+    a physics file changed since then is refused (its hash defines the study)."""
+    if cfg.physics is None:
+        return None
+    f = read_physics(Path(cfg.physics))
+    if f.sha256 != cfg.physics_sha256:
+        raise BatterError(
+            f"physics file {cfg.physics} changed since this search began (its SHA-256 was "
+            f"{cfg.physics_sha256}); start a new search with another --out"
+        )
+    return f.world
+
+
 def run_search(
     cfg: SearchConfig,
     progress: Callable[[int, int, float], None] | None = None,
@@ -83,10 +99,16 @@ def run_search(
     sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
     study = open_study(cfg.study_name, storage, sampler, cfg.resume, make_pruner(cfg.pruner))
     rest = RESTS[cfg.rest]
-    engine = engine or RolloutEngine(rest=rest, ground=preset.has_ground)
+    world = search_world(cfg)
+    contacts = world.contacts if world is not None else None
+    engine = engine or RolloutEngine(contacts=contacts, rest=rest, ground=preset.has_ground)
     play_rest = RESTS[PLAY_REST]
     builder = CandidateBuilder(rest, () if cfg.rest == PLAY_REST else (play_rest,))
-    perts = engine.perturbations(cfg.rollouts, preset, cfg.seed)
+    perts = (
+        world_perturbations(cfg.rollouts, preset, cfg.seed, world)
+        if world is not None
+        else engine.perturbations(cfg.rollouts, preset, cfg.seed)
+    )
     plan = stages(cfg.rollouts, cfg.pruner)
     rollout_pruned = 0
     dists = distributions()
@@ -190,10 +212,10 @@ def run_search(
     play_engine = (
         engine
         if cfg.rest == PLAY_REST
-        else RolloutEngine(rest=RESTS[PLAY_REST], ground=preset.has_ground)
+        else RolloutEngine(contacts=contacts, rest=RESTS[PLAY_REST], ground=preset.has_ground)
     )
     top, results, top_params, unplayable = _measure_top(
-        cfg, study, play_engine, weights, quick=interrupted
+        cfg, study, play_engine, weights, quick=interrupted, world=world
     )
     eval_seconds = time.perf_counter() - t1
     winner = top[0] if top else None
@@ -285,6 +307,7 @@ def _measure_top(
     engine: RolloutEngine,
     weights: CostWeights | None,
     quick: bool = False,
+    world: WorldPhysics | None = None,
 ) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams], int]:
     """Measure the best trials again under fresh noise draws, from the pose the robot waits
     in (``engine.rest``), and rank them by that: what is ranked is what will be played.
@@ -312,8 +335,15 @@ def _measure_top(
         "study": cfg.study_name,
         "measured_with_seed": cfg.seed + 1,
         "measured_from": PLAY_REST,
+        **(
+            {"physics": {"path": cfg.physics, "sha256": cfg.physics_sha256}}
+            if cfg.physics is not None
+            else {}
+        ),
     }
-    tables, results = measure(engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance)
+    tables, results = measure(
+        engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance, world=world
+    )
     costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
     order = np.argsort([c.total for c in costs], kind="stable")
     order = np.array([i for i in order if not results[i].diverged.any()], dtype=int)
