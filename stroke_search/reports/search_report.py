@@ -766,23 +766,18 @@ def verdict_html(v: Verdict | None, summary: RunSummary) -> str:
     )
 
 
-def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> str:
+def _times(n: int) -> str:
+    return {1: "once", 2: "twice"}.get(n, f"{n} times")
+
+
+def _trials(numbers: tuple[int, ...]) -> str:
+    return ("trial " if len(numbers) == 1 else "trials ") + ", ".join(map(str, numbers))
+
+
+def interrupted_html(s: RunSummary) -> str:
+    """A line above everything for a run that was stopped before its end."""
     cfg = s.config
-    kinds = history.kinds if history is not None else {}
-    why = "; ".join(f"{n} {html.escape(k)}" for k, n in kinds.items()) or "none"
-    warm = (
-        f"<b>warm-started</b>: {len(cfg.warm_start)} earlier strokes' parameters were tried first"
-        + (f" (trials {', '.join(map(str, history.warm))})" if history and history.warm else "")
-        if cfg.warm_start
-        else "not warm-started"
-    )
-    resumed = (
-        f"<b>resumed</b> {len(history.joined)} time(s) (or run by several workers), at trials "
-        + ", ".join(map(str, history.joined))
-        if history is not None and history.joined
-        else ("<b>resumed</b>" if cfg.resume else "run in one go")
-    )
-    stopped = (
+    return (
         "<p style='color:#c0392b'><b>The run was interrupted</b> (Ctrl-C or SIGTERM): it kept "
         f"the {s.trials} trials done and measured its top candidates again with only "
         f"{cfg.rollouts} rollouts each. Resume it with <code>batter-search --resume --out "
@@ -790,11 +785,29 @@ def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> s
         if s.interrupted
         else ""
     )
+
+
+def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> str:
+    cfg = s.config
+    kinds = history.kinds if history is not None else {}
+    why = "; ".join(f"{n} {html.escape(k)}" for k, n in kinds.items()) or "none"
+    warm = (
+        f"<b>warm-started</b>: {len(cfg.warm_start)} earlier strokes' parameters were tried first"
+        + (f" ({_trials(history.warm)})" if history and history.warm else "")
+        if cfg.warm_start
+        else "not warm-started"
+    )
+    resumed = (
+        f"<b>resumed</b> {_times(len(history.joined))} (or run by several workers), at "
+        + _trials(history.joined)
+        if history is not None and history.joined
+        else ("<b>resumed</b>" if cfg.resume else "run in one go")
+    )
     storage = (
         html.escape(cfg.storage) if cfg.storage is not None else html.escape(str(folder.journal))
     )
     return (
-        stopped + f"<p>Target <b>{html.escape(cfg.target)}</b>: goal-line y {cfg.target_y:+.2f} m. "
+        f"<p>Target <b>{html.escape(cfg.target)}</b>: goal-line y {cfg.target_y:+.2f} m. "
         f"{s.trials} trials: {s.complete} rolled out in full, {s.pruned} pruned, {s.failed} failed "
         f"(by reason: {why}). Each trial: {cfg.rollouts} rollouts under noise "
         f"<b>{html.escape(cfg.noise)}</b>; sampler {html.escape(cfg.sampler)}, pruner "
@@ -1032,7 +1045,11 @@ def build_search_report(run_dir: Path) -> Path:
     by_number = {t.number: t for t in trials}
     history = history_data(trials) if study is not None else None
     verdict = summary.verdict
-    parts = [verdict_html(verdict, summary), run_html(summary, history, folder)]
+    parts = [
+        interrupted_html(summary),
+        verdict_html(verdict, summary),
+        run_html(summary, history, folder),
+    ]
     if top:
         winner = tables.get(top[0][0])
         if winner is not None:
