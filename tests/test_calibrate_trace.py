@@ -1,0 +1,116 @@
+"""Observations from a played game: batter-play --trace and --report, converted, are paths our
+own rollouts reproduce (the same world), and batter-calibrate's bad input is one line."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from batter.play.observations import read_observations
+from batter.play.trace_shots import convert
+from batter.strokes.table import DEFAULT_DIR, load_dir
+from batter.world.physics import WorldPhysics
+from stroke_search.commands.calibrate import main as calibrate_main
+from stroke_search.engine.world_paths import WorldRollouts
+from stroke_search.loop.calib_holdout import observed_crossing
+from stroke_search.loop.calib_problem import usable
+
+
+@pytest.fixture(scope="module")
+def game(tmp_path_factory):
+    d = tmp_path_factory.mktemp("game")
+    subprocess.run(
+        [
+            *(sys.executable, "-m", "batter.play.cli", "--level", "easy", "--seed", "0"),
+            *("--quiet", "--trace", str(d / "trace.csv"), "--report", str(d / "report")),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    return d
+
+
+def test_converted_shots_are_what_our_rollouts_play(game, tmp_path):
+    out = tmp_path / "obs.csv"
+    assert (
+        calibrate_main(
+            [
+                *("convert", str(game / "trace.csv"), "--report", str(game / "report")),
+                *("--out", str(out), "--strokes", str(DEFAULT_DIR)),
+            ]
+        )
+        == 0
+    )
+    shots = read_observations(out)
+    play = json.loads((game / "report" / "play.json").read_text())
+    assert len(shots) == sum(s["swung"] for s in play["shots"]) > 0
+    tables = {t.name: t for t in load_dir(DEFAULT_DIR)}
+    for s in shots:
+        assert s.stroke in tables
+        # The decision's own control step ends 0.02 s after it; the ball sits still until the
+        # bat arrives, past the setup.
+        assert s.t[0] == pytest.approx(0.02)
+        assert np.ptp(s.position[s.t < tables[s.stroke].setup_time, :2], axis=0).max() < 1e-3
+    wr = WorldRollouts([tables[n] for n in sorted({s.stroke for s in shots})], draws=1, jitter=0.0)
+    pred = wr.predict([WorldPhysics()])[0]
+    rms, dt = [], []
+    for s in shots:
+        k = usable(s)
+        rms.append(np.sqrt(np.mean((pred[s.stroke].path.at(s.t[k]) - s.position[k]) ** 2)))
+        dt.append(abs(observed_crossing(s)[0] - pred[s.stroke].cross_t[-1]))
+    # The same world: most shots to the trace's rounding and the 10 ms path's interpolation
+    # (millimetres); a chaotic stroke may take another bounce (our world is chaotic at the
+    # micrometre scale in a sliding ball's bounces), so the median is what must hold.
+    assert np.median(rms) < 0.005
+    assert np.median(dt) < 0.01
+
+
+def test_conversion_needs_the_same_game(game, tmp_path):
+    other = tmp_path / "report"
+    other.mkdir()
+    play = json.loads((game / "report" / "play.json").read_text())
+    for s in play["shots"]:
+        s["t"] += 0.5
+    (other / "play.json").write_text(json.dumps(play))
+    with pytest.raises(Exception, match="same game"):
+        convert(game / "trace.csv", other)
+
+
+def _code(args: list[str]) -> int:
+    try:
+        return calibrate_main(args)
+    except SystemExit as e:  # argparse's own errors
+        return int(e.code or 0)
+
+
+@pytest.mark.parametrize(
+    "args, why",
+    [
+        (["missing.csv", "--strokes", "strokes"], "cannot read observations"),
+        (["convert", "missing.csv", "--report", ".", "--out", "o.csv"], "cannot read trace"),
+        (
+            ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--set", "spin=1"],
+            "unknown parameter",
+        ),
+        (
+            ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--set", "rolling=1"],
+            "outside its bounds",
+        ),
+        (["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--rate", "0"], "camera rate"),
+        (["obs.csv", "--strokes", str(DEFAULT_DIR), "--params", "bat_spin"], "unknown parameter"),
+        (["obs.csv", "--strokes", str(DEFAULT_DIR), "--holdout", "nothing"], "no shots of nothing"),
+        (["obs.csv", "--strokes", str(DEFAULT_DIR), "--trials", "2"], "outside 8.."),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path, monkeypatch, capsys, args, why):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "obs.csv").write_text(
+        "shot,stroke,t,ball_x,ball_y,ball_z\na,search_center,0.1,-1,-0.5,0.08\n"
+        "a,search_center,0.2,-1,-0.5,0.08\n"
+    )
+    assert _code(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert why in err and "\n" not in err
+    assert not (tmp_path / "o.csv").exists()
