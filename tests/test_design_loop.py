@@ -119,7 +119,7 @@ def test_a_set_in_one_command(tmp_path):
         assert (out / target / "config.json").is_file()
     page = (out / "report" / "index.html").read_text()
     assert "this set" in page and "shipped" in page and "hand-tuned" in page
-    assert "Verdicts" in page
+    assert page.index("Verdict: ") < page.index("Every stroke")  # the verdicts first
 
 
 def test_a_search_with_nothing_playable_writes_no_table(tmp_path, monkeypatch, capsys):
