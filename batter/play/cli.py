@@ -320,6 +320,7 @@ def play_replay(a: argparse.Namespace) -> int:
         ("--report", a.report),
         ("--viewer", a.viewer),
         ("--strokes", a.strokes),
+        ("--physics", a.physics),
     ):
         if value:
             raise BatterError(f"{flag} is for games; --replay films one stroke alone")
