@@ -23,9 +23,9 @@ from pathlib import Path
 from batter.base.atomic import check_output
 from batter.base.cli import ArgumentParser, add_seed, bounded_int, finite_float, run
 from batter.base.errors import BatterError
-from batter.play.observations import Shot, read_observations, write_observations
+from batter.play.observations import read_observations, write_observations
 from batter.strokes.table import StrokeTable, load_dir
-from batter.world.physics import PARAMETERS, WorldPhysics
+from batter.world.physics import PARAMETERS
 
 PROG = "batter-calibrate"
 SUBCOMMANDS = ("convert", "synth")
@@ -141,34 +141,13 @@ def parse_params(text: str) -> tuple[str, ...]:
     return names
 
 
-def split_holdout(shots: list[Shot], spec: str) -> set[str]:
-    """Names of the held-out shots."""
-    strokes = sorted({s.stroke for s in shots})
-    if spec == "none":
-        return set()
-    if spec == "auto":
-        if len(strokes) >= 2:
-            held = set(strokes[len(strokes) - len(strokes) // 2 :])
-            return {s.name for s in shots if s.stroke in held}
-        return {s.name for k, s in enumerate(shots) if k % 3 == 2}
-    held = {n.strip() for n in spec.split(",") if n.strip()}
-    unknown = held - set(strokes)
-    if unknown:
-        raise BatterError(
-            f"--holdout: no shots of {', '.join(sorted(unknown))} in the observations"
-        )
-    return {s.name for s in shots if s.stroke in held}
-
-
 def fit(argv: list[str]) -> int:
     import optuna
 
-    from stroke_search.engine.world_paths import WorldRollouts
     from stroke_search.loop.calib_file import physics_json, write_physics
-    from stroke_search.loop.calib_fit import FitSettings, calibrate
-    from stroke_search.loop.calib_holdout import shot_errors, summarize
-    from stroke_search.loop.calib_problem import CalibrationProblem
+    from stroke_search.loop.calib_fit import FitSettings
     from stroke_search.loop.calib_report import build_report
+    from stroke_search.loop.calib_run import run_calibration, split_holdout
 
     a = fit_parser().parse_args(argv)
     names = parse_params(a.params)
@@ -181,25 +160,21 @@ def fit(argv: list[str]) -> int:
     if missing:
         raise BatterError(f"the observations play strokes not in {a.strokes}: {', '.join(missing)}")
     held = split_holdout(shots, a.holdout)
-    fitted_shots = [s for s in shots if s.name not in held]
-    if not fitted_shots:
+    fitted = [s for s in shots if s.name not in held]
+    if not fitted:
         raise BatterError("--holdout leaves no shots to fit")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    played = sorted({s.stroke for s in shots})
-    fit_strokes = sorted({s.stroke for s in fitted_shots})
-    rollouts = WorldRollouts([tables[n] for n in fit_strokes], a.draws, jitter, a.seed)
-    problem = CalibrationProblem(fitted_shots, dict(tables), names, rollouts)
+    fit_strokes = sorted({s.stroke for s in fitted})
     if not a.quiet:
         print(
-            f"fitting {', '.join(names)} to {len(fitted_shots)} shots of {', '.join(fit_strokes)}; "
+            f"fitting {', '.join(names)} to {len(fitted)} shots of {', '.join(fit_strokes)}; "
             f"{len(held)} shots held out",
             file=sys.stderr,
         )
-    c = calibrate(problem, FitSettings(trials=a.trials, seed=a.seed))
-    every = WorldRollouts([tables[n] for n in played], a.draws, jitter, a.seed)
-    before, after = every.predict([WorldPhysics(), c.world])
-    errors = shot_errors(shots, held, before, after)
-    summary = summarize([e for e in errors if e.held_out])
+    r = run_calibration(
+        shots, dict(tables), names, held, FitSettings(trials=a.trials, seed=a.seed), a.draws, jitter
+    )
+    c, summary = r.calibration, r.summary
     info = {
         "observations": str(a.observations),
         "observations_sha256": hashlib.sha256(a.observations.read_bytes()).hexdigest(),
@@ -211,22 +186,23 @@ def fit(argv: list[str]) -> int:
         "seed": a.seed,
     }
     physics = out / "physics.json"
-    write_physics(physics, physics_json(c, errors, summary, info))
+    write_physics(physics, physics_json(c, list(r.errors), summary, info))
     page = build_report(
         out / "report",
         c,
         shots,
-        held,
-        before,
-        after,
-        errors,
+        set(held),
+        r.before,
+        r.after,
+        list(r.errors),
         summary,
         f"Calibration: {a.observations.name}",
     )
     for p in c.parameters:
         state = "" if p.determined else "  (undetermined: kept at ours)"
+        unit = PARAMETERS[p.name].unit
         print(
-            f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {PARAMETERS[p.name].unit:6s} ours {p.nominal:.4g}{state}"
+            f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {unit:6s} ours {p.nominal:.4g}{state}"
         )
     if not a.quiet:
         print(

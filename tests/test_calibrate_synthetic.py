@@ -1,0 +1,145 @@
+"""Calibration against worlds of our own with their physics changed in known ways, and the whole
+loop: calibrate, search in the fitted world, play the winner in the changed one.
+
+Three shipped strokes are fitted (search_center, search_right, search_y+0.35), three are held
+out (search_y+0.80, search_y-0.35, search_y-0.80), three shots each, seen by a camera with 1 cm
+of noise on every coordinate, each shot's ball placed within 1 mm (a field's own scatter). The
+fits here predict with 2 rollouts per stroke and world, the command's default is 4: CI's time.
+What is asserted is what the calibrated world predicts and which way each changed parameter
+moved.
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from batter.strokes.table import DEFAULT_DIR, load_dir
+from batter.world.physics import PARAMETERS, WorldPhysics, read_physics
+from stroke_search.engine.world_paths import WorldRollouts
+from stroke_search.loop.calib_file import physics_json, write_physics
+from stroke_search.loop.calib_fit import FitSettings
+from stroke_search.loop.calib_run import CalibrationRun, run_calibration, split_holdout
+from stroke_search.loop.synthetic import Camera, changed_world, synthetic_shots
+
+FIT = ("search_center", "search_right", "search_y+0.35")
+HELD = ("search_y+0.80", "search_y-0.35", "search_y-0.80")
+SETTINGS = FitSettings(trials=320, seed=0)
+SLOW = {"bat_restitution": 0.15, "servo_gain": 0.2}
+"""The ball leaves the bat at 0.6 of our speed: a dead bat and a servo that lags (see
+``launch_ratio``). Restitution alone cannot: at its floor, 0.14, it gives 0.72."""
+FAST = {"bat_restitution": 0.95}
+"""1.25 times our speed off the bat, the most restitution gives: off a paddle that does not
+slow, (1 + 0.95) / (1 + 0.5) = 1.3; these strokes' balls also roll and spin off it."""
+FLOOR = {"floor_friction": PARAMETERS["floor_friction"].nominal / 2}
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return {t.name: t for t in load_dir(DEFAULT_DIR)}
+
+
+def launch_ratio(world: WorldPhysics, tables) -> float:
+    """Mean over the six strokes of the ball's fastest floor-plane speed in the 0.1 s after the
+    bat's first touch, in ``world`` over ours (one nominal rollout each)."""
+    wr = WorldRollouts([tables[n] for n in FIT + HELD], draws=1, jitter=0.0)
+    ours, theirs = wr.predict([WorldPhysics(), world])
+
+    def launch(p):
+        path = p.members[0]
+        v = np.linalg.norm(np.diff(path.position[:, :2], axis=0), axis=1) / np.diff(path.t)
+        w = (path.t[1:] > p.contact_t) & (path.t[1:] < p.contact_t + 0.1)
+        return v[w].max()
+
+    return float(np.mean([launch(theirs[n]) / launch(ours[n]) for n in FIT + HELD]))
+
+
+def calibrated(changes: dict[str, float], rate: float, tables) -> CalibrationRun:
+    world = changed_world(changes)
+    shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), seed=7)
+    held = split_holdout(shots, ",".join(HELD))
+    return run_calibration(shots, tables, tuple(PARAMETERS), held, SETTINGS, draws=2)
+
+
+@pytest.fixture(scope="module")
+def slow(tables):
+    return calibrated(SLOW, 50.0, tables)
+
+
+def _moved_toward(run: CalibrationRun, changes: dict[str, float]) -> None:
+    """Each changed parameter ends nearer the truth than half of where it started."""
+    for name, truth in changes.items():
+        p = run.calibration.parameter(name)
+        assert abs(p.estimate - truth) < 0.5 * abs(p.nominal - truth), (name, p.estimate, truth)
+
+
+def test_slow_world(slow, tables):
+    assert launch_ratio(changed_world(SLOW), tables) == pytest.approx(0.6, abs=0.05)
+    c, s = slow.calibration, slow.summary
+    assert c.fitted.rms_m < c.nominal.rms_m / 10  # 96 cm off in our world
+    _moved_toward(slow, SLOW)
+    assert s.read >= 6
+    assert s.t_before > 0.5  # our world's balls arrive most of a second early
+    assert s.t_after < 0.1 and s.t_worst_after < 0.25
+    assert s.y_after < 0.05 and s.y_after < s.y_before
+
+
+def test_fast_world_at_10_hz(tables):
+    assert launch_ratio(changed_world(FAST), tables) == pytest.approx(1.25, abs=0.04)
+    run = calibrated(FAST, 10.0, tables)
+    c, s = run.calibration, run.summary
+    assert c.fitted.rms_m < c.nominal.rms_m / 2
+    _moved_toward(run, FAST)
+    assert s.t_after < s.t_before / 1.5
+    assert s.y_after < 0.05
+
+
+def test_floor_friction_halved(tables):
+    run = calibrated(FLOOR, 50.0, tables)
+    c, s = run.calibration, run.summary
+    assert c.fitted.rms_m < c.nominal.rms_m / 3
+    _moved_toward(run, FLOOR)
+    assert s.t_after < s.t_before
+    assert s.y_after < 0.05
+
+
+def test_the_loop(slow, tables, tmp_path):
+    """Search in the world fitted to the slow world (from the shipped stroke for the target, as
+    ``--warm-start strokes`` does: the slow world's balls are slow, and a short search from
+    nothing finds only setups too long to score), then play the winner in the slow world: it
+    lands within 10 cm of its target, nearer than the shipped stroke, searched in ours."""
+    from stroke_search.loop.config import SearchConfig
+    from stroke_search.loop.search import run_search, warm_start_params
+
+    shipped = tables["search_y+0.35"]
+    path = tmp_path / "physics.json"
+    write_physics(path, physics_json(slow.calibration, list(slow.errors), slow.summary, {}))
+    f = read_physics(path)
+    assert f.world.contacts == slow.calibration.world.contacts
+    cfg = SearchConfig(
+        "y+0.35",
+        0.35,
+        trials=96,
+        rollouts=8,
+        eval_rollouts=16,
+        top_k=3,
+        out=Path(tmp_path / "run"),
+        physics=str(path),
+        physics_sha256=f.sha256,
+        warm_start=(warm_start_params(shipped),),
+    )
+    result = run_search(cfg)
+    assert result.winner is not None
+    assert result.winner.provenance["physics"] == {"path": str(path), "sha256": f.sha256}
+    truth = changed_world(SLOW)
+    winner = dataclasses.replace(result.winner, name="winner")  # the shipped one's name
+    wr = WorldRollouts([winner, shipped], draws=8, jitter=0.001, seed=11)
+    there = wr.predict([truth])[0]
+    ours = abs(there["winner"].cross_y[-1] - 0.35)
+    theirs = abs(there[shipped.name].cross_y[-1] - 0.35)
+    assert math.isfinite(ours) and ours < 0.10
+    assert ours < theirs
