@@ -95,7 +95,7 @@ def is_stale(trial: optuna.trial.FrozenTrial, now: datetime.datetime | None = No
     me = this_worker()
     owner = trial.user_attrs.get(WORKER)
     if isinstance(owner, dict) and owner.get("host") == me["host"]:
-        if owner.get("token") == me["token"]:
+        if owner.get("token") == me["token"] and owner.get("pid") == me["pid"]:
             return False  # this very process's
         pid = owner.get("pid")
         if isinstance(pid, int):
