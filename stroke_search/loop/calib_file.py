@@ -4,7 +4,7 @@ Fields beyond what ``batter.world.physics`` reads:
 
 * ``parameters.<name>``: ``value`` (in ``world``), ``estimate`` (what the fit made of it, even
   if undetermined), ``nominal`` (ours), ``sigma`` (one sigma, the largest of
-  ``sigma_jacobian``, ``sigma_bootstrap`` and ``sigma_search``), ``unit``, ``bounds``,
+  ``sigma_jacobian``, ``sigma_bootstrap``, ``sigma_search`` and ``sigma_probe``), ``unit``, ``bounds``,
   ``fitted``, ``determined``, ``doc``;
 * ``fit``: the observations file and its SHA-256, the stroke directory, the fitted and
   held-out strokes, the settings, the data residuals' RMS before and after (m), the singular
@@ -58,6 +58,7 @@ def physics_json(
                 sigma_jacobian=f.sigma_jacobian,
                 sigma_bootstrap=f.sigma_bootstrap,
                 sigma_search=f.sigma_search,
+                sigma_probe=f.sigma_probe,
                 determined=f.determined,
             )
         else:

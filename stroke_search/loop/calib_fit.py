@@ -10,9 +10,12 @@
    (2 % of each range: wide enough to average over the roughness, every column in one batch).
    Its result is kept only if it lowers the cost.
 3. **Uncertainty** at the result: the posterior covariance (J^T J / s^2 + I / w^2)^-1 with s^2
-   the data residuals' variance and w the prior's width, and a bootstrap over shots (resampled
+   the data residuals' variance and w the prior's width; a bootstrap over shots (resampled
    with replacement, each resample one Gauss-Newton step from the result with the same
-   Jacobian); a parameter's sigma is the larger. A parameter whose sigma exceeds
+   Jacobian); the spread of the search's near-best candidates; and probes 15 % of the range
+   either side (``probe_sigma``). A parameter's sigma is the largest: in a rough landscape the
+   2 % differences see slopes the roughness makes, and only the probes see how little a
+   parameter moves the paths as a whole. A parameter whose sigma exceeds
    ``determined_below`` of its range is **undetermined**: the world keeps our value for it,
    and the others are polished again with it there.
 """
@@ -78,6 +81,8 @@ class FittedParameter:
     """From the bootstrap over shots (own unit)."""
     sigma_search: float
     """The spread of the search's near-best candidates (own unit)."""
+    sigma_probe: float
+    """From the cost a step of ``PROBE`` either way adds (own unit; see ``probe_sigma``)."""
     determined: bool
 
 
@@ -295,6 +300,37 @@ def spread(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> Sprea
     return Spread(sig_j, sig_b, sv, vt[-1], s2)
 
 
+PROBE = 0.15
+"""Step, in unit space, of the probes either side of a fit (``probe_sigma``)."""
+
+
+def probe_sigma(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> np.ndarray:
+    """Unit-space sigma from the residuals' sum of squares in worlds ``PROBE`` either side of
+    ``at``, each parameter alone (one batch): with a shot's worth of it as one sigma (see
+    ``NEAR_SHOTS``), a quadratic through the probes says sigma = PROBE * sqrt(c / (n * d)), c
+    the sum at the fit, n the shots, d the probes' mean rise. This is the curvature at the scale of the
+    range, not of the roughness a finite difference of 2 % sees: a parameter whose probes
+    rise by less than a shot's worth gets a sigma over PROBE, and is undetermined."""
+    c0 = float(np.sum(at.residuals**2))
+    us, owner = [], []
+    for i in range(len(problem.names)):
+        for sign in (-1.0, 1.0):
+            u = at.u.copy()
+            u[i] += sign * PROBE
+            if 0.0 <= u[i] <= 1.0:
+                us.append(u)
+                owner.append(i)
+    rise = np.zeros(len(problem.names))
+    count = np.zeros(len(problem.names))
+    for i, e in zip(owner, problem.evaluate(us), strict=True):
+        rise[i] += max(float(np.sum(e.residuals**2)) - c0, 0.0)
+        count[i] += 1
+    d = rise / np.maximum(count, 1)
+    n = len(problem.shots)
+    with np.errstate(divide="ignore"):
+        return np.where(d > 0, PROBE * np.sqrt(c0 / (n * np.maximum(d, 1e-300))), 1.0)
+
+
 def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) -> Calibration:
     """Search, polish, judge which parameters the observations determine, polish again."""
     s = settings or FitSettings()
@@ -303,7 +339,8 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
     found = search(problem, s)
     fitted = polish(problem, found.best, s)
     sp = spread(problem, fitted, s)
-    sigma_u = np.maximum(np.maximum(sp.jacobian, sp.bootstrap), found.near_spread)
+    probe = probe_sigma(problem, fitted, s)
+    sigma_u = np.maximum.reduce([sp.jacobian, sp.bootstrap, found.near_spread, probe])
     determined = sigma_u <= s.determined_below
     final = fitted
     if not determined.all() and determined.any():
@@ -330,6 +367,7 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
                 float(sp.jacobian[i] * k),
                 float(sp.bootstrap[i] * k),
                 float(found.near_spread[i] * k),
+                float(probe[i] * k),
                 bool(determined[i]),
             )
         )
