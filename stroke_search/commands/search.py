@@ -3,7 +3,8 @@ stroke tables, measured from the pose the robot waits in, ready for ``batter-pla
 
 batter-search (--target T | --targets T,T,... | --set) [--trials 500] [--rollouts N]
               [--noise PRESET] [--sampler S] [--seed N] [--storage URL] [--resume]
-              [--out DIR] [--rest home|ready] [--warm-start TABLE|DIR ...] [--quiet]
+              [--out DIR] [--rest home|ready] [--warm-start TABLE|DIR ...]
+              [--physics FILE] [--quiet]
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import optuna
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable, load, save
+from batter.world.physics import read_physics
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
@@ -97,6 +99,13 @@ def parser() -> ArgumentParser:
         help=f"stop hopeless trials on their first rollouts: {', '.join(PRUNERS)} "
         f"(default {DEFAULTS['pruner']})",
     )
+    ap.add_argument(
+        "--physics",
+        type=Path,
+        metavar="FILE",
+        help="search in a calibrated world: a batter-calibrate physics file (its content, by "
+        "SHA-256, defines the study; the noise preset spreads about it)",
+    )
     ap.add_argument("--quiet", action="store_true", help="print only the verdicts")
     return ap
 
@@ -106,6 +115,8 @@ def given_settings(a: argparse.Namespace) -> set[str]:
     out = {k for k in keys if getattr(a, k) is not None}
     if a.warm_start:
         out.add("warm_start")
+    if a.physics is not None:
+        out.update(("physics", "physics_sha256"))
     if a.target is not None or a.targets is not None or a.set:
         out.add("target")
     return out
@@ -174,6 +185,7 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
     root.check_usable()
     jobs: list[Job] = []
     notes: list[str] = []
+    physics = read_physics(a.physics) if a.physics is not None else None
     for name, y in targets:
         folder = root.sub(name) if is_set else root
         asked = SearchConfig(
@@ -191,6 +203,8 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             rest=settings["rest"],
             pruner=settings["pruner"],
             warm_start=warm_params_for(name, list(a.warm_start or []), notes),
+            physics=str(a.physics) if physics is not None else None,
+            physics_sha256=physics.sha256 if physics is not None else None,
         )
         jobs.append(Job(folder.resolve(asked, given), folder))
     if is_set and not a.resume and (root.root / "set.json").exists():
