@@ -26,7 +26,7 @@ from batter.world.physics import read_physics
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
-from stroke_search.loop.run_folder import RunFolder, write_json
+from stroke_search.loop.run_folder import ResumeConflict, RunFolder, write_json
 from stroke_search.loop.search import SearchResult, run_search, warm_start_params, write_outputs
 from stroke_search.loop.study import open_storage
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
@@ -47,6 +47,24 @@ DEFAULTS: dict[str, Any] = {
     "pruner": "none",
 }
 """Defaults of the settings a resume may leave out (they are then the first run's)."""
+
+
+FLAGS = {
+    "target": "--target",
+    "target_y": "--target",
+    "rollouts": "--rollouts",
+    "noise": "--noise",
+    "sampler": "--sampler",
+    "seed": "--seed",
+    "rest": "--rest",
+    "storage": "--storage",
+    "warm_start": "--warm-start",
+    "pruner": "--pruner",
+    "top_k": "top_k",
+    "eval_rollouts": "eval_rollouts",
+    "physics_sha256": "--physics",
+}
+"""The flag of each search setting, for messages."""
 
 
 def parser() -> ArgumentParser:
@@ -206,7 +224,10 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             physics=str(a.physics) if physics is not None else None,
             physics_sha256=physics.sha256 if physics is not None else None,
         )
-        jobs.append(Job(folder.resolve(asked, given), folder))
+        try:
+            jobs.append(Job(folder.resolve(asked, given), folder))
+        except ResumeConflict as e:
+            raise BatterError(e.describe(FLAGS) + " (--out)") from None
     if is_set and not a.resume and (root.root / "set.json").exists():
         raise BatterError(
             f"{root.root} holds a set already; pass --resume to continue it, or choose another --out"
