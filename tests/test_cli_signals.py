@@ -104,6 +104,9 @@ def test_sigint_during_start_up_is_one_line():
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # A shell's background job ignores SIGINT, and Python then keeps ignoring it: restore
+        # the default, so the child meets Ctrl-C as a user's terminal delivers it.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert p.stderr is not None
     assert p.stderr.readline() == "ready\n"

@@ -8,6 +8,7 @@ from helpers import run_workers
 from optuna.trial import TrialState
 from postgres import binaries, server
 
+from batter.strokes.table import DEFAULT_DIR
 from stroke_search.loop import workers
 from stroke_search.loop.config import SearchConfig
 
@@ -21,6 +22,7 @@ def test_three_workers_share_one_study_and_its_budget(tmp_path):
     with server() as url:
         args = [sys.executable, "-m", "stroke_search", "--target", "left", "--trials", "30"]
         args += ["--rollouts", "2", "--batch", "3", "--storage", url, "--resume", "--quiet"]
+        args += ["--warm-start", str(DEFAULT_DIR)]  # so that 30 trials surely find a stroke
         procs = run_workers(args, 3, tmp_path)
         study = optuna.load_study(
             study_name=SearchConfig("left", 0.6, 1, rollouts=2).study_name, storage=url
