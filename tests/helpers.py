@@ -1,9 +1,15 @@
 """Builders shared by tests."""
 
+from pathlib import Path
+
 import numpy as np
 
 from batter.strokes.table import LINES_X, Crossing, StrokeTable
 from batter.world import tx90l
+from stroke_search.engine.outcomes import SCORED, RolloutResult
+
+ROOT = Path(__file__).resolve().parent.parent
+"""The checkout."""
 
 
 def table(name, ys, t0=1.0, speed=4.0, y_std=0.01, t_std=0.01, pre=tx90l.HOME, post=None):
@@ -50,3 +56,20 @@ def run_workers(args, n, out_root, timeout=600):
         _, err = p.communicate(timeout=timeout)
         assert p.returncode == 0, err
     return procs
+
+
+def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
+    n = len(ys)
+    cy = np.tile(np.array(ys, dtype=float)[:, None], (1, 4))
+    return RolloutResult(
+        cross_t=np.where(np.isfinite(cy), 1.0, np.nan),
+        cross_y=cy,
+        speed=np.full(n, speed),
+        contact_t=np.full(n, 0.5),
+        early_contact=np.zeros(n, bool) if early is None else np.array(early),
+        outcome=np.full(n, SCORED) if outcomes is None else np.array(outcomes),
+        floor_contact=np.zeros(n) if floor is None else np.array(floor, dtype=float),
+        limit_time=np.zeros(n),
+        speed_time=np.zeros(n),
+        paths=tuple(np.zeros((0, 3)) for _ in range(n)),
+    )

@@ -15,7 +15,7 @@ import subprocess
 import numpy as np
 import optuna
 import pytest
-from test_cost import result
+from helpers import result
 
 from batter.play.cli import main as play_main
 from stroke_search.commands.report import main as report_main

@@ -2,26 +2,10 @@
 
 import numpy as np
 import pytest
+from helpers import result
 
-from stroke_search.engine.outcomes import NO_CONTACT, SCORED, WIDE, RolloutResult
+from stroke_search.engine.outcomes import NO_CONTACT, SCORED, WIDE
 from stroke_search.loop.cost import TERMS, CostWeights, stroke_cost
-
-
-def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
-    n = len(ys)
-    cy = np.tile(np.array(ys, dtype=float)[:, None], (1, 4))
-    return RolloutResult(
-        cross_t=np.where(np.isfinite(cy), 1.0, np.nan),
-        cross_y=cy,
-        speed=np.full(n, speed),
-        contact_t=np.full(n, 0.5),
-        early_contact=np.zeros(n, bool) if early is None else np.array(early),
-        outcome=np.full(n, SCORED) if outcomes is None else np.array(outcomes),
-        floor_contact=np.zeros(n) if floor is None else np.array(floor, dtype=float),
-        limit_time=np.zeros(n),
-        speed_time=np.zeros(n),
-        paths=tuple(np.zeros((0, 3)) for _ in range(n)),
-    )
 
 
 def test_perfect_stroke_costs_nothing():

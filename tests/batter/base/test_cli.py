@@ -6,14 +6,12 @@ import stat
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 from batter.base.cli import EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, run
 from batter.base.errors import BatterError
-
-ROOT = Path(__file__).resolve().parent.parent
 
 # What the installed batter-play runs (pyproject's [project.scripts]), without depending on the
 # scripts having been regenerated.

@@ -5,10 +5,9 @@ import math
 import numpy as np
 import optuna
 import pytest
-from helpers import table
+from helpers import result, table
 from optuna.distributions import FloatDistribution, IntDistribution
 from optuna.trial import TrialState, create_trial
-from test_cost import result
 
 from stroke_search.loop.config import SearchConfig
 from stroke_search.loop.run_folder import RunSummary
