@@ -150,21 +150,9 @@ def _search(
     seed: int = 0,
     noise: str = "default",
     pruner: str = "none",
-) -> tuple[float, float]:
-    """(seconds, best cost) of a search in a temporary folder."""
-    seconds, best, _, _ = _search_full(trials, rollouts, sampler, seed, noise, pruner)
-    return seconds, best
-
-
-def _search_full(
-    trials: int,
-    rollouts: int,
-    sampler: str = "tpe",
-    seed: int = 0,
-    noise: str = "default",
-    pruner: str = "none",
 ) -> tuple[float, float, float, float]:
-    """(seconds, best trial cost, winner's cost re-measured with 64 rollouts, physics steps)."""
+    """(seconds, best trial cost, winner's cost re-measured with 64 rollouts, physics steps)
+    of a search in a temporary folder."""
     import tempfile
     from pathlib import Path
 
@@ -192,7 +180,7 @@ def _search_full(
 
 
 def bench_search() -> None:
-    seconds, _ = _search(500, 32)
+    seconds = _search(500, 32)[0]
     emit("search_left_500x32", seconds, "s")
     for trials in (100, 200):
         emit(f"search_left_{trials}x32", _search(trials, 32)[0], "s")
@@ -209,7 +197,7 @@ def bench_pruning() -> None:
     emit("mj_step_rate", mj_step_rate(), "steps/s")
     for pruner in ("none", "halving"):
         for trials, rollouts in ((500, 32), (200, 32), (200, 16)):
-            sec, _, winner, steps = _search_full(trials, rollouts, pruner=pruner)
+            sec, _, winner, steps = _search(trials, rollouts, pruner=pruner)
             tag = f"search_left_{trials}x{rollouts}_{pruner}"
             emit(f"{tag}_seconds", sec, "s")
             emit(f"{tag}_steps_per_trial", steps / trials, "steps")

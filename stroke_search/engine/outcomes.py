@@ -42,6 +42,20 @@ GAME_OUTCOME = {
 assert all(GAME_OUTCOME[k].value == OUTCOME_NAMES[k] for k in (SCORED, WIDE, FELL_OFF))
 
 
+ARRAY_FIELDS = (
+    "cross_t",
+    "cross_y",
+    "speed",
+    "contact_t",
+    "early_contact",
+    "outcome",
+    "floor_contact",
+    "limit_time",
+    "speed_time",
+)
+"""RolloutResult's per-rollout arrays (all but the paths), in order."""
+
+
 @dataclass(frozen=True)
 class RolloutResult:
     """What the rollouts of one candidate did; arrays have one row per rollout."""
@@ -77,17 +91,7 @@ class RolloutResult:
         the others run beside it, so the halves of a run are the run)."""
         arrays = {
             f: np.concatenate([getattr(p, f) for p in parts])
-            for f in (
-                "cross_t",
-                "cross_y",
-                "speed",
-                "contact_t",
-                "early_contact",
-                "outcome",
-                "floor_contact",
-                "limit_time",
-                "speed_time",
-            )
+            for f in ARRAY_FIELDS
         }
         return cls(**arrays, paths=tuple(q for p in parts for q in p.paths))
 

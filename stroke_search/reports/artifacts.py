@@ -11,7 +11,7 @@ from batter.base.atomic import save_npz
 from batter.strokes.table import Stroke
 from batter.world.model import CONTROL_DT
 from stroke_search.engine.measure import programs
-from stroke_search.engine.outcomes import RolloutResult
+from stroke_search.engine.outcomes import ARRAY_FIELDS, RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.scenes import setpoints_to_ctrl
 from stroke_search.loop.run_folder import FILM, ROLLOUTS
@@ -36,17 +36,7 @@ def save_results(path: Path, groups: dict[str, list[tuple[str, RolloutResult]]])
         arrays[f"{group}/names"] = np.array([n for n, _ in items])
         for k, (_, r) in enumerate(items):
             key = f"{group}/{k}"
-            for field in (
-                "cross_t",
-                "cross_y",
-                "speed",
-                "contact_t",
-                "early_contact",
-                "outcome",
-                "floor_contact",
-                "limit_time",
-                "speed_time",
-            ):
+            for field in ARRAY_FIELDS:
                 arrays[f"{key}/{field}"] = getattr(r, field)
             lengths = np.array([len(p) for p in r.paths])
             arrays[f"{key}/path_lengths"] = lengths
