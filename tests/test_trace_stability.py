@@ -16,14 +16,14 @@ import pytest
 from stroke_search.loop.hand import HAND_DIR
 
 GOLDEN = {
-    ("hard", 3, "none"): ("34e765b9a4188e6d8bbd667b6a7a04a3c52eedb2f773e93df728015eaaf4d38e", "60"),
+    ("hard", 3, "none"): ("4b66bbdef996342effdbafd74fd74032159a216d2d93ac1459591fd6b9c4b86c", "50"),
     ("medium", 7, "none"): (
-        "95ef23dd223f4edc2e0e233043c144c91105953f90411159d2d7b7aee07cdd3e",
+        "45b450973fbafbf77eff8abd52378adb74c3bbbb6e15f761b5dd6d0db6283aa8",
         "70",
     ),
-    ("hard", 5, "all"): ("a0839def6f6bac9b495b44aded9b49e484c10e485a0a0143645947813717d794", "20"),
+    ("hard", 5, "all"): ("55a285104f8b34be2f6a1cc8d16c9e95239c41441e37f7e6c7bf868595b02e8f", "20"),
     ("easy", 2, "camera"): (
-        "3eee9c08ac434db7b50767776ddd74580484ea8394093e2b9e3b0c7352b7d6a0",
+        "e326f8b09415a90331f6f331e73cdc5fc6e320420d92938976d1b92057e484d9",
         "100",
     ),
 }

@@ -19,21 +19,27 @@ class BallWatch:
         """Whether what is seen is learned (else only followed)."""
         self._track: BallTrack | None = None
 
-    def start(self, stroke: str) -> bool:
-        """A new swing of ``stroke``; whether the last one's ball taught something."""
+    def start(self, stroke: str, t0: float = 0.0) -> bool:
+        """A new swing of ``stroke``, timed as if decided at ``t0`` (s); whether the last one's
+        ball taught something."""
         learned = self.finish()
-        self._track = BallTrack(stroke)
+        self._track = self.learner.observe(stroke, t0)
         return learned
 
     def see(self, est: Estimate) -> bool:
         """One frame; whether it ended a track that taught something."""
         if self._track is None:
             return False
-        if self._track.ended or (est.ball_ready and self._track.xs):
+        track = self._track
+        if track.ended or (est.ball_ready and track.xs):
             return self.finish()  # blocked, turned back, or a new ball rests at the start
-        if est.ball is not None and est.ball[0] > GOALIE_X[0] - WATCH_FROM:
-            self._track.add(float(est.ball[0]), float(est.ball[1]))
-        return False
+        if est.ball is None or est.ball_ready:
+            return False  # not struck yet
+        if track.timing is not None or est.ball[0] > GOALIE_X[0] - WATCH_FROM:
+            # With the table's timing every frame counts (a bouncing ball's depth is no guide
+            # to where it is); without, only those near the lines.
+            track.add(float(est.ball[0]), float(est.ball[1]), est.t)
+        return track.ended and self.finish()
 
     def finish(self) -> bool:
         """End the current track; whether the learner learned from it."""

@@ -11,8 +11,14 @@ timeline (when the ball enters each goalie's zone, from its table), starting fro
 observed now.
 
 Clearance = distance from the path to the box's y-interval, minus the ball's radius, minus
-``sigma_k`` times the stroke's measured spread at that line, taken as the worst over the time
-the ball needs to pass the box and the crossing time's spread.
+``sigma_k`` times the spread of that distance, taken as the worst over the time the ball needs
+to pass the box and the crossing time's spread. The spread is the stroke's measured spread at
+that line and, where the robot says how well it knows a goalie (``SineSpread``), the standard
+error of the goalie's predicted corner, ``pred_k`` times over, the two independent: a fit of
+half a period, or one bent by a heavy-tailed camera, is trusted only as far as its own
+covariance says. The goal mouth counts as one more obstacle: its clearance is how far inside
+the mouth the ball's centre crosses the goal line, less ``sigma_k`` spreads there, so that a
+stroke the robot has learned goes wide in this game is not played for its open path.
 """
 
 from __future__ import annotations
@@ -26,10 +32,23 @@ import numpy as np
 from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable
 from batter.world.goalies import CHASE_RANGE, HALF_WIDTH
-from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_SIZE, GOALIE_X
+from batter.world.model import (
+    BALL_RADIUS,
+    CONTROL_DT,
+    GOAL_LINE_X,
+    GOALIE_SIZE,
+    GOALIE_X,
+    SCORING_BOX,
+)
+
+MOUTH = SCORING_BOX[1][1]
+"""Half-width of the goal mouth (m): a ball whose centre crosses the goal line within it
+scores (the posts stand outside it)."""
 
 SineModel = Callable[[int, np.ndarray], np.ndarray]
 """(goalie index 0..2, times (s)) -> predicted corner y without chase (m)."""
+SineSpread = Callable[[int, np.ndarray], np.ndarray]
+"""(goalie index 0..2, times (s)) -> standard error of that prediction (m)."""
 
 
 @dataclass(frozen=True)
@@ -38,7 +57,8 @@ class Shot:
 
     stroke: str
     clearance: float
-    """Smallest clearance over the goalies (m); negative means a predicted block."""
+    """Smallest clearance over the goalies and the goal mouth (m); negative means a predicted
+    block or a ball wide."""
     per_goalie: tuple[float, float, float]
     """Clearance to each goalie (m)."""
     predicted_y: tuple[float, float, float]
@@ -66,8 +86,10 @@ class Chooser:
         chase_anchor: str,
         threshold: float,
         sigma_k: float,
+        pred_k: float = 0.0,
     ) -> None:
-        """``threshold`` (m) and ``sigma_k`` (1) are the robot's to set (``RobotConfig``)."""
+        """``threshold`` (m), ``sigma_k`` and ``pred_k`` (1) are the robot's to set
+        (``RobotConfig``)."""
         usable = [t for t in strokes if playable(t)]
         if not usable:
             names = ", ".join(t.name for t in strokes) or "none"
@@ -80,32 +102,66 @@ class Chooser:
         self.threshold = threshold
         """Least clearance (m) worth a shot."""
         self.sigma_k = sigma_k
+        self.pred_k = pred_k
+        """Standard errors of a goalie's prediction counted into the spread (1)."""
         s = self.strokes
         self.line_y = np.array([[t.crossing(x).y for x in GOALIE_X] for t in s])
-        self.t_cross = np.array([[t.crossing(x).t for x in GOALIE_X] for t in s])
-        self.t_std = np.array([[t.crossing(x).t_std for x in GOALIE_X] for t in s])
+        self.table_t = np.array([[t.crossing(x).t for x in GOALIE_X] for t in s])
+        self.table_t_std = np.array([[t.crossing(x).t_std for x in GOALIE_X] for t in s])
         self.y_std = np.array([[t.crossing(x).y_std for x in GOALIE_X] for t in s])
         self.table_y, self.table_y_std = self.line_y.copy(), self.y_std.copy()
+        goal = [t.crossing(GOAL_LINE_X) for t in s]
+        self.table_goal_y = np.array([c.y for c in goal])
+        self.table_goal_std = np.array([c.y_std for c in goal])
+        self.goal_y, self.goal_std = self.table_goal_y.copy(), self.table_goal_std.copy()
+        """Each stroke's crossing y at the goal line and its spread (m); NaN where its table
+        does not say, and then the mouth is not checked."""
+        self._timed(self.table_t, self.table_t_std)
+
+    def _timed(self, t_cross: np.ndarray, t_std: np.ndarray) -> None:
+        """Take each stroke's crossing times and their spreads (s, (strokes, 3)), and what
+        follows from them."""
+        self.t_cross, self.t_std = t_cross, t_std
         # Ball speed along x between the first and last goalie line; constant enough to time
         # the chase zone and the passage through each box.
         span = GOALIE_X[-1] - GOALIE_X[0]
         self.vx = span / np.maximum(self.t_cross[:, -1] - self.t_cross[:, 0], 1e-3)
         self.zone_start = self.t_cross - CHASE_RANGE / self.vx[:, None]
-        passage = (GOALIE_SIZE[0] + 2 * BALL_RADIUS) / self.vx[:, None]
-        self.passage = passage
+        self.passage = (GOALIE_SIZE[0] + 2 * BALL_RADIUS) / self.vx[:, None]
         """Half-width of the time a ball takes to pass a box (s)."""
 
-    def learned(self, bias: np.ndarray, spread: np.ndarray) -> None:
+    def learned(
+        self,
+        bias: np.ndarray,
+        spread: np.ndarray,
+        goal_bias: np.ndarray | None = None,
+        goal_spread: np.ndarray | None = None,
+        late: np.ndarray | None = None,
+        t_spread: np.ndarray | None = None,
+    ) -> None:
         """Use what the robot learned of its strokes in this game: each stroke's crossing y
-        becomes the table's plus ``bias``, its spread ``spread`` (both (strokes, 3), m)."""
+        becomes the table's plus ``bias``, its spread ``spread`` (both (strokes, 3), m), at the
+        goal line likewise (each (strokes,), m), and its crossing times the table's plus
+        ``late``, their spread ``t_spread`` (both (strokes, 3), s)."""
         self.line_y = self.table_y + bias
         self.y_std = spread
+        if goal_bias is not None and goal_spread is not None:
+            self.goal_y = self.table_goal_y + goal_bias
+            self.goal_std = goal_spread
+        if late is not None and t_spread is not None:
+            self._timed(self.table_t + late, t_spread)
 
     def evaluate(
-        self, t: float, sine: SineModel, offset_now: np.ndarray, caution: float = 1.0
+        self,
+        t: float,
+        sine: SineModel,
+        offset_now: np.ndarray,
+        caution: float = 1.0,
+        sine_std: SineSpread | None = None,
     ) -> list[Shot]:
         """A Shot per stroke, for a decision at ``t``. ``caution`` (0..1) scales how many
-        spreads of the table are counted against a shot: 1 is ``sigma_k``, 0 trusts the mean."""
+        spreads are counted against a shot: 1 is ``sigma_k``, 0 trusts the mean. ``sine_std``
+        gives the goalie predictions' standard errors (none counted without it)."""
         ns = len(self.strokes)
         k = self.sigma_k * caution
         at_cross = self.chase_offsets(t, sine, offset_now)
@@ -116,11 +172,18 @@ class Chooser:
             ts = tc + sgn * window
             corner = np.column_stack([sine(i, ts[:, i]) for i in range(3)]) + at_cross
             worst = np.minimum(worst, _gap(self.line_y, corner, corner + GOALIE_SIZE[1]))
-        clear = worst - BALL_RADIUS - k * self.y_std
+        spread = self.y_std
+        if sine_std is not None and self.pred_k > 0:
+            pred_std = np.column_stack([sine_std(i, tc[:, i]) for i in range(3)])
+            spread = np.hypot(spread, self.pred_k * pred_std)
+        clear = worst - BALL_RADIUS - k * spread
         clear = np.where(np.isfinite(clear), clear, -np.inf)
+        in_mouth = MOUTH - np.abs(self.goal_y) - k * self.goal_std
+        in_mouth = np.where(np.isfinite(in_mouth), in_mouth, np.inf)
         pred = np.column_stack([sine(i, tc[:, i]) for i in range(3)]) + at_cross
+        least = np.minimum(clear.min(axis=1), in_mouth)
         return [
-            Shot(s.name, float(clear[j].min()), tuple(clear[j]), tuple(pred[j]), t)
+            Shot(s.name, float(least[j]), tuple(clear[j]), tuple(pred[j]), t)
             for j, s in enumerate(self.strokes)
         ]
 
@@ -157,10 +220,15 @@ class Chooser:
         return at_cross
 
     def choose(
-        self, t: float, sine: SineModel, offset_now: np.ndarray, caution: float = 1.0
+        self,
+        t: float,
+        sine: SineModel,
+        offset_now: np.ndarray,
+        caution: float = 1.0,
+        sine_std: SineSpread | None = None,
     ) -> Shot | None:
         """The stroke with the largest least clearance, if that clears ``threshold``."""
-        shots = self.evaluate(t, sine, offset_now, caution)
+        shots = self.evaluate(t, sine, offset_now, caution, sine_std)
         best = max(shots, key=lambda s: s.clearance)
         return best if best.clearance > self.threshold else None
 

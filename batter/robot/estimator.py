@@ -41,7 +41,6 @@ TRUNCATION_BIAS = 0.5
 """Mean shift of a blob centre caused by truncating noisy edges (px)."""
 CALIBRATION_TRIM = 0.2
 """Fraction of calibration residuals cut from each end before averaging (1)."""
-"""Height of a resting ball's centre: radius plus the ball's contact margin (m)."""
 
 
 @dataclass(frozen=True)
@@ -56,10 +55,17 @@ class Estimate:
     """Ball centre (m), assuming it rests on the floor; None if no ball blob."""
     ball_ready: bool
     """The ball is at rest at its start."""
+    bias: tuple[float, float] = (0.0, 0.0)
+    """The camera calibration (px) these positions were computed with."""
 
     @property
     def goalie_centre_y(self) -> np.ndarray:
         return self.goalie_y + HALF_WIDTH
+
+
+def y_per_px(x_g: float) -> float:
+    """How far (m) one pixel of image x moves the corner y that eq. (3) gives at x = x_g."""
+    return float((x_g - CAMERA_POS[0]) / FOCAL)
 
 
 def goalie_y(blob: Blob, x_g: float, bias: tuple[float, float] = (0.0, 0.0)) -> float:
@@ -146,7 +152,7 @@ class StateEstimator:
                 if b.colour == c:
                     ys[i] = goalie_y(b, GOALIE_X[i], self.bias)
         ball = ball_position(ball_blob, bias=self.bias) if ball_blob is not None else None
-        return Estimate(t, ys, ball, still and self._at_start(ball))
+        return Estimate(t, ys, ball, still and self._at_start(ball), self.bias)
 
     def _still(self) -> bool:
         if len(self._history) < self.ready_frames:

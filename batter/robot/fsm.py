@@ -52,6 +52,9 @@ class RobotConfig:
     """Least clearance worth a shot (m)."""
     sigma_k: float = 1.0
     """Spreads of the stroke tables counted into a clearance (1)."""
+    pred_k: float = 2.0
+    """Standard errors of a goalie fit's prediction counted, with the stroke's spread, into
+    that spread (1): the fits' errors 1.4 s ahead run to about 3 standard errors in 1 %."""
     settle_limit: int = 15
     """Control steps to wait for the prestroke pose to settle before giving up the shot."""
     offset_floor: float = 0.03
@@ -97,6 +100,7 @@ class Robot:
             self.level.chase_anchor,
             self.config.threshold,
             self.config.sigma_k,
+            self.config.pred_k,
         )
         self._by_name = {s.name: s for s in self.strokes}
         self.rest = np.array(self.strokes[0].pose("postrecovery"))
@@ -133,7 +137,7 @@ class Robot:
         self.last_estimate = est
         self.feed.feed(est, self.predictor)
         if self.watch.see(est):
-            self.chooser.learned(*self.learner.corrections())
+            self._use_learned()
         if not self._started:
             self._started = True
             self.queue.push(Segment(obs.q, self.rest, self.config.precycle_frames, "precycle"))
@@ -174,7 +178,9 @@ class Robot:
         if not self._fits_trusted():
             self.waited["fits not trusted yet"] += 1
             return
-        shot = self.chooser.choose(obs.t, self.sine_model, self.feed.offsets(), self.caution(obs.t))
+        shot = self.chooser.choose(
+            obs.t, self.sine_model, self.feed.offsets(), self.caution(obs.t), self.sine_std
+        )
         if shot is None:
             self.waited["no clear hole"] += 1
             return
@@ -204,7 +210,9 @@ class Robot:
             equivalent = obs.t - table.setup_time
             again = next(
                 s
-                for s in self.chooser.evaluate(equivalent, self.sine_model, self.feed.offsets())
+                for s in self.chooser.evaluate(
+                    equivalent, self.sine_model, self.feed.offsets(), sine_std=self.sine_std
+                )
                 if s.stroke == table.name
             )
             if again.clearance <= self.config.threshold or self._settle > self.config.settle_limit:
@@ -217,8 +225,10 @@ class Robot:
                 return
         self.queue.push(self._pending[0])
         assert self._shot is not None
-        if self.watch.start(self._shot.stroke):
-            self.chooser.learned(*self.learner.corrections())
+        # The swing starts now: as far as the table's crossing times go, decided setup ago.
+        t0 = obs.t - self._by_name[self._shot.stroke].setup_time
+        if self.watch.start(self._shot.stroke, t0):
+            self._use_learned()
         self._goto("stroke")
 
     def _on_stroke(self, obs: Observation, est: Estimate) -> None:
@@ -241,6 +251,12 @@ class Robot:
 
     # --- helpers ---------------------------------------------------------------------------
 
+    def _use_learned(self) -> None:
+        learner = self.learner
+        self.chooser.learned(
+            *learner.corrections(), *learner.goal_corrections(), *learner.timing_corrections()
+        )
+
     def _goto(self, state: str) -> None:
         self._state = state
         self.substate = 0
@@ -260,6 +276,12 @@ class Robot:
         For the robot's own decisions: it refits when a fit is due. Observers use
         ``peek_model``."""
         return _evaluate(self.predictor.fit(f"goalie{i + 1}"), times)
+
+    def sine_std(self, i: int, times: np.ndarray) -> np.ndarray:
+        """Standard error (m) of ``sine_model``'s prediction at ``times``, from the last fit's
+        covariance; inf before a fit."""
+        fit = self.predictor.peek(f"goalie{i + 1}")
+        return np.full(len(times), np.inf) if fit is None else fit.std(times)
 
     def peek_model(self, i: int, times: np.ndarray) -> np.ndarray:
         """``sine_model`` from the last fit as it stands, for observers (reports, viewers): it

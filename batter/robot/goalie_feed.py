@@ -13,13 +13,17 @@ from collections import deque
 
 import numpy as np
 
-from batter.robot.estimator import Estimate
+from batter.robot.estimator import Estimate, y_per_px
 from batter.robot.predictor import SinePredictor
+from batter.world.model import GOALIE_X
 
 RESIDUALS_KEPT = 5
 """Residuals per goalie behind the chase-offset estimate (samples)."""
 AFTER_ZONE = 0.1
 """Extra time kept out of the fits after the decay, for the estimator's lag (s)."""
+RECALIBRATE_PX = 0.02
+"""A calibration move (px) beyond which the fits' samples are re-expressed: 0.6 mm at the
+last goalie line, far inside the blob noise, and a calibration that has settled moves less."""
 
 
 class GoalieFeed:
@@ -31,6 +35,8 @@ class GoalieFeed:
         self._residuals: list[deque[float]] = [deque(maxlen=RESIDUALS_KEPT) for _ in range(3)]
         self._zone_start: float | None = None
         self._clean_after = 0.0
+        self._bias_x = 0.0
+        """The calibration (image x, px) the fits' samples are expressed under."""
 
     def feed(self, est: Estimate, predictor: SinePredictor) -> None:
         """Give ``predictor`` the goalie samples of ``est`` that can hold no chase offset."""
@@ -45,11 +51,17 @@ class GoalieFeed:
         elif self._zone_start is not None:
             self._zone_start = None
         clean = self._zone_start is None and t >= self._clean_after
+        moved = est.bias[0] - self._bias_x
+        if abs(moved) > RECALIBRATE_PX:
+            for i in range(3):
+                predictor.shift(f"goalie{i + 1}", y_per_px(GOALIE_X[i]) * moved)
+            self._bias_x = est.bias[0]
         for i in range(3):
             y = est.goalie_y[i]
             if not np.isfinite(y):
                 continue
             name = f"goalie{i + 1}"
+            y += y_per_px(GOALIE_X[i]) * (self._bias_x - est.bias[0])
             fit = predictor.fits.get(name)
             if fit is not None:
                 self._residuals[i].append(y - float(fit(t)))

@@ -2,45 +2,82 @@
 
 A stroke table gives a ball path's mean and spread over many worlds. In one game some causes
 of that spread hold still: encoder offsets, a slope of the ground. The robot's camera sees its
-balls roll, so after each shot it knows, roughly, where that stroke's ball crossed each goalie
-line, and can learn the stroke's bias in this game.
+balls roll, so after each shot it knows where that stroke's ball crossed each goalie line and
+the goal line (within about 1.5 cm), and, for a ball that scored, when it crossed the goal line
+(the game sets the next ball down in that control step): it can learn the stroke's bias in
+this game, in y and in time.
 
-The model, per stroke and goalie line: the table's spread s splits into a bias b that holds
-for the game (prior N(0, s_b^2)) and a scatter from shot to shot, camera error included, of
-``SHOT_SCATTER`` (s^2 = s_b^2 + SHOT_SCATTER^2). After n shots with mean residual r (seen
-minus table), b's posterior mean is r n s_b^2 / (n s_b^2 + c^2) and its variance
-s_b^2 c^2 / (n s_b^2 + c^2) (c = SHOT_SCATTER); the next shot's spread is that variance plus
-c^2. With no shots this is the table exactly; a stroke whose table spread is already within the
-scatter learns nothing.
+The model, per stroke and line: the table's spread s splits into a bias b that holds for the
+game (prior N(0, s_b^2)) and a scatter from shot to shot, camera error included, of
+``SHOT_SCATTER`` (s^2 = s_b^2 + SHOT_SCATTER^2; 1 to 1.6 cm measured under every challenge at
+once). After n shots with mean residual r (seen minus table), b's posterior mean is
+r n s_b^2 / (n s_b^2 + c^2) and its variance s_b^2 c^2 / (n s_b^2 + c^2) (c = SHOT_SCATTER);
+the next shot's spread is that variance plus c^2. With no shots this is the table exactly; a
+stroke whose table spread is already within the scatter learns nothing. Time to the goal line
+is learned the same way (c = ``TIME_SCATTER``), and a lateness there shared out along the way
+in proportion to the time since contact, as a speed error would be.
 
-Seeing a ball: the estimator's ball position assumes it rests on the floor, which a rolling
-ball does; each line's crossing y comes from a line fitted to the samples within
-``NEAR`` of the first line on (a rolling ball's path is close to straight over those 1.5 m),
-after the swing and until the ball turns back, vanishes or is reset.
+Seeing a ball: the camera's view of it from the swing until it turns back, vanishes or is
+reset. The estimator's ball position assumes it rests on the floor, but a struck ball bounces
+(15 cm high and more, a metre past the paddle), and its depth comes from the blob's row, poor
+far away anyway (one pixel of row is 0.36 m of x at the first goalie line, 0.73 m at the
+last): an airborne ball at x = 0.6 reads as 1.7. Its bearing from the camera comes from the
+column and is good everywhere (a pixel is 1/160 rad, and the ball's height does not enter):
+the estimate lies on the right ray whatever its depth, so b = (y - y_c) / (x - x_c) is what the
+samples measure well. Where the ball was along x comes from the stroke's table, which says
+when its ball crosses each line (a 0.1 s spread). A straight path y = y0 + s x has
+b = s + q / (x - x_c) exactly, with q = y0 - y_c + s x_c; a line in 1 / (x - x_c) through the
+bearings gives s and q, and the crossing at a line g is s (g - x_c) + q + y_c. An error dx in
+where the ball was moves that by q / (g - x_c) dx: every path starts half a metre in front of
+the camera on its axis, so q is under 0.2 m, and even 0.4 m of x (0.1 s) moves a crossing by
+under 2 cm, by under 5 mm for the usual |q| < 0.05 m. Samples from ``NEAR`` short of the
+first goalie line on are used (a rolling ball's path is close to straight over those 1.5 m).
+Without a table's timing (``crossings()`` alone) the ball's x through time is a line fitted to
+the depths, weighted by how good each is: right for a ball that rolls.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import numpy as np
 
 from batter.strokes.table import StrokeTable
 from batter.world.camera import CAMERA_POS, FOCAL
-from batter.world.model import BALL_REST_Z, GOALIE_X
+from batter.world.model import BALL_REST_Z, CONTROL_DT, GOALIE_X, LINES_X, SCORING_BOX
 
-SHOT_SCATTER = 0.03
+SHOT_SCATTER = 0.02
 """Shot-to-shot scatter of a stroke's crossing in one game, camera error included (m)."""
+TIME_SCATTER = 0.07
+"""Shot-to-shot scatter of a stroke's time to the goal line in one game (s): 0.04 to 0.06 s at
+the goalie lines in the plain game already, where nothing holds still."""
+MOUTH_MARGIN = 0.05
+"""A ball seen to cross the goal line this far inside the mouth (m), three times the error of
+seen crossings, scored: the game set its successor down the moment it crossed."""
 NEAR = 0.35
 """Samples within this x of a line (m) measure its crossing."""
 MIN_SAMPLES = 5
 """Fewest samples that measure a ball's crossings."""
+MIN_SPEED = 0.5
+"""A ball slower than this along x (m/s) over its samples is stopping, not rolling through."""
 REACH_ON = 0.6
 """How far past the last sample (m) the fitted line is trusted."""
+BACK_WITHIN = 0.6
+"""A ball set down again at the start this long after its table's time at the goal line (s),
+four spreads of that time, went there unhindered."""
+BACK_X = 0.0
+"""A ball estimate behind this x (m) once the stroke's ball should be at the first goalie line
+is a new ball: a struck one that a goalie sent back takes seconds to get there."""
+BEHIND = 0.5
+"""How far (m) a ball in flight may be behind where its table's timing puts it, beyond two
+pixels of depth error (a bouncing ball only ever reads too far): 0.1 s of timing spread."""
 TURN_BACK = 0.3
 """A ball whose x falls this far below its largest (m), beyond what the camera's depth error
 allows there, was blocked or reset: the path ends there."""
+MOUTH = SCORING_BOX[1][1]
+"""Half-width of the goal mouth (m)."""
 _FH = FOCAL * (CAMERA_POS[2] - BALL_REST_Z)
 """A floor ball's depth d comes from its row r as d = F h / r (h the camera's height over the
 ball's centre), so one pixel of row moves it by d^2 / (F h): 0.6 m at the last goalie line."""
@@ -51,81 +88,270 @@ class Observation:
     """One shot's ball, as the camera saw it."""
 
     stroke: str
+    t0: float = 0.0
+    """When the swing was decided, or would have been for its timing (s): the table's
+    crossing times count from there."""
+    timing: Sequence[tuple[float, float]] | None = None
+    """The stroke table's (x (m), time after ``t0`` (s)) of its crossings, in x order; without
+    it the ball's x through time comes from its depths (right for a ball that rolls)."""
+    contact: float = 0.0
+    """When the paddle meets the ball, after ``t0`` (s): a ball late or early at the goal line
+    is so in proportion to its time since then."""
     xs: list[float] = field(default_factory=list)
     """Ball x estimates (m)."""
     ys: list[float] = field(default_factory=list)
     """Ball y estimates (m)."""
+    ts: list[float] = field(default_factory=list)
+    """Their times (s)."""
+    t_back: float | None = None
+    """When the game set a ball down at the start again (s), if it did."""
     ended: bool = False
 
-    def add(self, x: float, y: float) -> None:
+    def add(self, x: float, y: float, t: float | None = None) -> None:
+        """One frame's estimate; ``t`` defaults to one control step after the last one."""
         if self.ended:
             return
-        if self.xs and x < max(self.xs) - TURN_BACK - _x_per_px(max(self.xs)):
+        if t is None:
+            t = self.ts[-1] + CONTROL_DT if self.ts else 0.0
+        if self.timing is not None:
+            if t - self.t0 > self.timing[0][1] and x < BACK_X:
+                # No ball of a stroke is back behind the line by the time it should be at the
+                # first goalie line: the game set a new one down.
+                self.t_back, self.ended = t, True
+                return
+        elif self.xs and x < max(self.xs) - TURN_BACK - _x_per_px(max(self.xs)):
             self.ended = True  # turned back: blocked, bounced off a post, or reset
             return
         self.xs.append(x)
         self.ys.append(y)
+        self.ts.append(t)
 
-    def crossings(self) -> np.ndarray:
-        """Seen y at each goalie line (m), from one line fitted to the samples from ``NEAR``
-        short of the first goalie line on; NaN at a line the samples end too far short of
-        (more than ``REACH_ON``) or with fewer than ``MIN_SAMPLES`` in all."""
-        x, y = np.array(self.xs), np.array(self.ys)
-        out = np.full(len(GOALIE_X), np.nan)
-        keep = x >= GOALIE_X[0] - NEAR
-        if keep.sum() < MIN_SAMPLES or np.ptp(x[keep]) < 0.2:
+    def reached_goal(self, late: float = 0.0) -> bool:
+        """Whether the ball went unhindered to the goal line: with a table's timing, the game
+        set a new ball down by ``BACK_WITHIN`` after the table's time there, ``late`` (s)
+        added (a goal, or a ball wide of the posts that rolls off the floor); a ball that a
+        goalie stopped stays out until 3 s after its touch."""
+        if self.timing is None:
+            return True
+        due = self.timing[-1][1] + late + BACK_WITHIN
+        return self.t_back is not None and self.t_back - self.t0 <= due
+
+    def goal_late(self) -> float | None:
+        """How late (s) against its table the ball crossed the goal line, if it scored: the
+        game set the next ball down at the end of that control step, half a step later on
+        average. (Whether it scored is the caller's to judge from the crossings.)"""
+        if self.timing is None or self.t_back is None:
+            return None
+        return self.t_back - CONTROL_DT / 2 - self.t0 - self.timing[-1][1]
+
+    def crossings(self, lines: Sequence[float] = GOALIE_X, late: float = 0.0) -> np.ndarray:
+        """Seen y at each of ``lines`` (x, m), the goalie lines unless told, from the
+        bearings of the samples from ``NEAR`` short of the first goalie line on (see the
+        module's notes), the table's timing taken ``late`` (s) at the goal line; NaN at a
+        line the samples end too far short of (more than ``REACH_ON``), with fewer than
+        ``MIN_SAMPLES``, or for a ball that did not reach the goal line (``reached_goal``)."""
+        x, y, t = np.array(self.xs), np.array(self.ys), np.array(self.ts)
+        out = np.full(len(lines), np.nan)
+        if len(x) < MIN_SAMPLES or not self.reached_goal(late):
             return out
-        xk, yk = x[keep], y[keep]
-        slope, icept = np.polyfit(xk, yk, 1)
-        # One pass of trimming: a heavy-tailed camera's outliers would tilt the line.
-        r = yk - (slope * xk + icept)
-        mad = 1.4826 * float(np.median(np.abs(r))) + 1e-6
-        ok = np.abs(r) <= 4 * mad
-        if ok.sum() >= MIN_SAMPLES and not ok.all() and np.ptp(xk[ok]) >= 0.2:
-            slope, icept = np.polyfit(xk[ok], yk[ok], 1)
-        for i, gx in enumerate(GOALIE_X):
+        bearing = (y - CAMERA_POS[1]) / (x - CAMERA_POS[0])
+        where: np.ndarray
+        if self.timing is not None:
+            # Time on the table's clock: since contact, slowed by the lateness.
+            flight = self.timing[-1][1] - self.contact
+            scale = flight / (flight + late) if flight > 0 and flight + late > 0 else 1.0
+            where = _x_along(self.timing, self.contact + (t - self.t0 - self.contact) * scale)
+            # A frame that puts the ball well short of where it should be is not of this ball
+            # in flight: it was stopped, or a new one is being set down.
+            ok = x >= where - BEHIND - 2 * _x_per_px(where)
+            x, bearing, where = x[ok], bearing[ok], where[ok]
+        else:
+            near = x >= GOALIE_X[0] - NEAR
+            if near.sum() < MIN_SAMPLES:
+                return out
+            # x through time: a depth's error grows as its square (``_x_per_px``).
+            dt = t - t[near].mean()
+            along = _robust_line(dt[near], x[near], 1.0 / (x[near] - CAMERA_POS[0]) ** 4)
+            if along is None or along[0] < MIN_SPEED:
+                return out
+            where = along[1] + along[0] * dt
+        keep = where >= GOALIE_X[0] - NEAR
+        if keep.sum() < MIN_SAMPLES or np.ptp(where[keep]) < 0.2:
+            return out
+        xk = where[keep]
+        inv = 1.0 / (xk - CAMERA_POS[0])
+        across = _robust_line(inv, bearing[keep], np.ones_like(inv))
+        if across is None:
+            return out
+        q, s = across
+        for i, gx in enumerate(lines):
             if xk.min() - NEAR <= gx <= xk.max() + REACH_ON:
-                out[i] = float(slope * gx + icept)
+                out[i] = float(s * (gx - CAMERA_POS[0]) + q + CAMERA_POS[1])
         return out
 
 
-def _x_per_px(x: float) -> float:
+def _x_along(timing: Sequence[tuple[float, float]], dt: np.ndarray) -> np.ndarray:
+    """The ball's x (m) ``dt`` (s) after its decision, by the table's crossing times: piecewise
+    linear through them, at the end segments' speeds beyond."""
+    xs = np.array([c[0] for c in timing])
+    ts = np.array([c[1] for c in timing])
+    v0 = (xs[1] - xs[0]) / (ts[1] - ts[0])
+    v1 = (xs[-1] - xs[-2]) / (ts[-1] - ts[-2])
+    before = xs[0] + v0 * (dt - ts[0])
+    after = xs[-1] + v1 * (dt - ts[-1])
+    return np.where(dt < ts[0], before, np.where(dt > ts[-1], after, np.interp(dt, ts, xs)))
+
+
+def _robust_line(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> tuple[float, float] | None:
+    """(slope, intercept) of v on u, weighted least squares (weights ``w``, inverse
+    variances) with one pass of trimming: a heavy-tailed camera's outliers would tilt it."""
+    if np.ptp(u) <= 0:
+        return None
+    sw = np.sqrt(w)
+    slope, icept = np.polyfit(u, v, 1, w=sw)
+    r = (v - (slope * u + icept)) * sw
+    mad = 1.4826 * float(np.median(np.abs(r))) + 1e-12
+    ok = np.abs(r) <= 4 * mad
+    if ok.sum() >= MIN_SAMPLES and not ok.all() and np.ptp(u[ok]) > 0:
+        slope, icept = np.polyfit(u[ok], v[ok], 1, w=sw[ok])
+    return float(slope), float(icept)
+
+
+def _x_per_px(x: float | np.ndarray) -> float | np.ndarray:
     """How far one pixel of row error moves a floor ball's x estimate at x (m)."""
-    return float((x - CAMERA_POS[0]) ** 2 / _FH)
+    return (x - CAMERA_POS[0]) ** 2 / _FH
 
 
 class StrokeLearner:
-    """Per stroke and goalie line, the bias learned in this game and the spread left."""
+    """Per stroke and line (the goalie lines, and the goal line apart), the bias learned in
+    this game and the spread left."""
 
     def __init__(self, strokes: Sequence[StrokeTable], scatter: float = SHOT_SCATTER) -> None:
         self.names = [s.name for s in strokes]
         self.scatter = scatter
-        self.base_y = np.array([[s.crossing(x).y for x in GOALIE_X] for s in strokes])
-        self.base_std = np.array([[s.crossing(x).y_std for x in GOALIE_X] for s in strokes])
-        self.bias_var = np.maximum(self.base_std**2 - scatter**2, 0.0)
+        self._base_y = np.array([[s.crossing(x).y for x in LINES_X] for s in strokes])
+        self._base_std = np.array([[s.crossing(x).y_std for x in LINES_X] for s in strokes])
+        self.timing = {s.name: _timing(s) for s in strokes}
+        """Each stroke's (x (m), time after the decision (s)) of its crossings, or None."""
+        self._bias_var = np.maximum(self._base_std**2 - scatter**2, 0.0)
         """Prior variance of each stroke's bias at each line (m^2)."""
-        self.n = np.zeros_like(self.base_y)
-        self.residual_sum = np.zeros_like(self.base_y)
+        self._n = np.zeros_like(self._base_y)
+        self._residual_sum = np.zeros_like(self._base_y)
+        t_line = np.array([[s.crossing(x).t for x in GOALIE_X] for s in strokes])
+        self._t_goal = np.array([s.crossing(LINES_X[-1]).t for s in strokes])
+        self._t_std = np.array([[s.crossing(x).t_std for x in GOALIE_X] for s in strokes])
+        self._t_std_goal = np.array([s.crossing(LINES_X[-1]).t_std for s in strokes])
+        contact = np.array([s.contact_time for s in strokes])
+        self._contact = np.where(np.isfinite(contact), contact, 0.0)
+        flight = self._t_goal - contact
+        # A stroke's ball that is late at the goal line is late in proportion along its way:
+        # a speed error (encoder offsets, a slope along x) grows with the time since contact.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = (t_line - contact[:, None]) / flight[:, None]
+        self._t_share = np.where((flight[:, None] > 0) & np.isfinite(share), share, 1.0)
+        self._t_bias_var = np.maximum(self._t_std_goal**2 - TIME_SCATTER**2, 0.0)
+        self._t_bias_var = np.where(np.isfinite(self._t_bias_var), self._t_bias_var, 0.0)
+        self._t_n = np.zeros(len(strokes))
+        self._t_sum = np.zeros(len(strokes))
+
+    # The goalie lines' figures, as reports show them; the goal line's are ``goal_corrections``.
+    @property
+    def base_y(self) -> np.ndarray:
+        return self._base_y[:, : len(GOALIE_X)]
+
+    @property
+    def base_std(self) -> np.ndarray:
+        return self._base_std[:, : len(GOALIE_X)]
+
+    @property
+    def n(self) -> np.ndarray:
+        """Balls seen, per stroke and goalie line."""
+        return self._n[:, : len(GOALIE_X)]
+
+    @property
+    def residual_sum(self) -> np.ndarray:
+        return self._residual_sum[:, : len(GOALIE_X)]
+
+    def observe(self, stroke: str, t0: float) -> Observation:
+        """A new view of a ball of ``stroke``, decided (for its timing) at ``t0`` (s)."""
+        j = self.names.index(stroke) if stroke in self.names else None
+        contact = self._contact[j] if j is not None else 0.0
+        return Observation(stroke, t0, self.timing.get(stroke), float(contact))
 
     def learn(self, obs: Observation) -> None:
         if obs.stroke not in self.names:
             return
         j = self.names.index(obs.stroke)
-        seen = obs.crossings()
+        expected = float(self._lateness()[j])
+        if not obs.reached_goal(expected):
+            return  # stopped on its way: what was seen of it is no stroke's path
+        # If it scored, its own time at the goal line says where it was along the way (under
+        # encoder offsets or a slope a ball is 0.2 s off its table's time and more).
+        late = obs.goal_late()
+        scored = late is not None and np.isfinite(late)
+        if scored:
+            assert late is not None
+            seen = obs.crossings(LINES_X, late)
+            scored = abs(seen[-1]) < MOUTH - MOUTH_MARGIN
+        if not scored:
+            seen = obs.crossings(LINES_X, expected)
         ok = np.isfinite(seen)
-        self.n[j, ok] += 1
-        self.residual_sum[j, ok] += seen[ok] - self.base_y[j, ok]
+        self._n[j, ok] += 1
+        self._residual_sum[j, ok] += seen[ok] - self._base_y[j, ok]
+        if scored:
+            assert late is not None
+            self._t_n[j] += 1
+            self._t_sum[j] += late
+
+    def _corrections(self) -> tuple[np.ndarray, np.ndarray]:
+        c2 = self.scatter**2
+        denom = self._n * self._bias_var + c2
+        n = self._n
+        mean_r = np.divide(self._residual_sum, n, out=np.zeros_like(n), where=n > 0)
+        bias = mean_r * n * self._bias_var / denom
+        post_var = self._bias_var * c2 / denom
+        spread = np.sqrt(post_var + np.minimum(c2, self._base_std**2))
+        return bias, spread
 
     def corrections(self) -> tuple[np.ndarray, np.ndarray]:
-        """(bias (m), spread for the next shot (m)), each (strokes, 3)."""
-        c2 = self.scatter**2
-        denom = self.n * self.bias_var + c2
-        mean_r = np.divide(self.residual_sum, self.n, out=np.zeros_like(self.n), where=self.n > 0)
-        bias = mean_r * self.n * self.bias_var / denom
-        post_var = self.bias_var * c2 / denom
-        spread = np.sqrt(post_var + np.minimum(c2, self.base_std**2))
-        return bias, spread
+        """(bias (m), spread for the next shot (m)) at the goalie lines, each (strokes, 3)."""
+        bias, spread = self._corrections()
+        return bias[:, : len(GOALIE_X)], spread[:, : len(GOALIE_X)]
+
+    def goal_corrections(self) -> tuple[np.ndarray, np.ndarray]:
+        """(bias (m), spread (m)) at the goal line, each (strokes,)."""
+        bias, spread = self._corrections()
+        return bias[:, -1], spread[:, -1]
+
+    def _lateness(self) -> np.ndarray:
+        """Each stroke's lateness at the goal line learned so far (s)."""
+        n, var = self._t_n, self._t_bias_var
+        mean = np.divide(self._t_sum, n, out=np.zeros_like(n), where=n > 0)
+        return np.asarray(mean * n * var / (n * var + TIME_SCATTER**2))
+
+    def timing_corrections(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lateness (s), spread of the crossing time (s)) at the goalie lines, each
+        (strokes, 3): the same posterior at the goal line as for y, shared out along the way
+        in proportion to the time since contact."""
+        c2 = TIME_SCATTER**2
+        n, var = self._t_n, self._t_bias_var
+        denom = n * var + c2
+        late = self._lateness()
+        post = var * c2 / denom
+        table = np.where(np.isfinite(self._t_std_goal), self._t_std_goal, 0.0)
+        # The spread left at the goal line, against the table's there, scales every line's.
+        left = np.sqrt(post + np.minimum(c2, table**2))
+        ratio = np.divide(left, table, out=np.ones_like(left), where=table > 0)
+        return late[:, None] * self._t_share, self._t_std * ratio[:, None]
 
     @property
     def shots_seen(self) -> int:
         return int(self.n.max(axis=1).sum()) if self.n.size else 0
+
+
+def _timing(table: StrokeTable) -> list[tuple[float, float]] | None:
+    """The table's crossings as (x, t) in x order, if at least two lines have a finite time
+    that grows with x (a ball that gets there)."""
+    pts = sorted((c.x, c.t) for c in table.crossings if np.isfinite(c.t))
+    ok = len(pts) >= 2 and all(b[1] > a[1] and b[0] > a[0] for a, b in pairwise(pts))
+    return pts if ok else None

@@ -14,12 +14,13 @@ allowance that the robot's next decision finds.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -38,6 +39,11 @@ time the bound used to be), well inside the 20 ms control period.
 """
 
 
+TRIM_PASSES = 3
+"""Rounds of trimming a fit's outliers: a fit pulled by heavy-tailed samples cuts its first
+trim against the wrong curve, and the next round, against a cleaner fit, cuts better."""
+
+
 class Predictor(ABC):
     """Keeps a bounded history per name and predicts from it."""
 
@@ -54,6 +60,13 @@ class Predictor(ABC):
                 continue
             self._t.setdefault(name, deque(maxlen=self.window)).append(t)
             self._v.setdefault(name, deque(maxlen=self.window)).append(float(value))
+
+    def shift(self, name: str, delta: float) -> None:
+        """Add ``delta`` to every stored value of ``name``: its samples re-expressed under a
+        new calibration of the sensor that gave them."""
+        values = self._v.get(name)
+        if values is not None:
+            self._v[name] = deque((v + delta for v in values), maxlen=self.window)
 
     def history(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         return np.array(self._t.get(name, ())), np.array(self._v.get(name, ()))
@@ -103,9 +116,26 @@ class SineFit:
     """Time of the newest sample in the fit (s)."""
     rms: float
     """RMS residual of the fit (units of the value)."""
+    t_ref: float = 0.0
+    """Time origin of the covariance's phase (s)."""
+    cov: np.ndarray | None = field(default=None, compare=False, repr=False)
+    """Covariance of (A, B, C - B t_ref, D) from the fit's residuals; None if unknown."""
 
     def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
         return self.a * np.sin(self.b * t + self.c) + self.d
+
+    def std(self, t: np.ndarray) -> np.ndarray:
+        """Standard error of the fitted curve at ``t`` (s), from the parameters' covariance
+        (the samples' noise propagated through the fit; inf when the fit cannot say)."""
+        t = np.asarray(t, dtype=float)
+        if self.cov is None:
+            return np.full(t.shape, np.inf)
+        dt = t - self.t_ref
+        phase = self.b * t + self.c
+        s, c = np.sin(phase), np.cos(phase)
+        jac = np.stack([s, self.a * dt * c, self.a * c, np.ones_like(t)], axis=-1)
+        var = np.einsum("...i,ij,...j->...", jac, self.cov, jac)
+        return np.sqrt(np.maximum(var, 0.0))
 
     @property
     def period(self) -> float:
@@ -165,6 +195,13 @@ class SinePredictor(Predictor):
         super().add_point(t, observation)
         self._fallback.add_point(t, observation)
         self._refit_budget = 1  # one refit per new sample: the fits of several names stagger
+
+    def shift(self, name: str, delta: float) -> None:
+        super().shift(name, delta)
+        self._fallback.shift(name, delta)
+        f = self.fits.get(name)
+        if f is not None:  # a constant shift of every sample moves the best fit's offset alone
+            self.fits[name] = dataclasses.replace(f, d=f.d + delta)
 
     def start_cycle(self) -> None:
         """Begin one control cycle: every fit until the next call shares ``cycle_evaluations``,
@@ -263,19 +300,23 @@ class SinePredictor(Predictor):
         p0: tuple[float, float, float, float],
         clock: _Budget,
     ) -> SineFit | None:
-        first = self._fit(ts, vs, p0, clock)
-        if first is None:
+        best = self._fit(ts, vs, p0, clock)
+        if best is None:
             return None
-        r = vs - np.asarray(first(ts))
-        sigma = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-9
-        keep = np.abs(r) <= self.outlier_k * sigma
-        if keep.all() or keep.sum() < max(8, len(ts) // 2):
-            return first
-        again = self._fit(ts[keep], vs[keep], (first.a, first.b, first.c, first.d), clock)
-        if again is None:
-            return first
-        # Report the newest time of the whole window, so refits stay due on the same schedule.
-        return SineFit(again.a, again.b, again.c, again.d, float(ts[-1]), again.rms)
+        kept = np.ones(len(ts), dtype=bool)
+        for _ in range(TRIM_PASSES):
+            r = vs - np.asarray(best(ts))
+            sigma = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-9
+            keep = np.abs(r) <= self.outlier_k * sigma
+            if np.array_equal(keep, kept) or keep.sum() < max(8, len(ts) // 2):
+                break
+            again = self._fit(ts[keep], vs[keep], (best.a, best.b, best.c, best.d), clock)
+            if again is None:
+                break
+            # The newest time of the whole window, so refits stay due on the same schedule.
+            best = dataclasses.replace(again, t_fit=float(ts[-1]))
+            kept = keep
+        return best
 
     def _fit(
         self,
@@ -300,7 +341,7 @@ class SinePredictor(Predictor):
                 # Levenberg-Marquardt without bounds is several times faster than the bounded
                 # solver; the frequency bounds are checked on its answer instead.
                 model = _sine if clock is None else clock.watch(_sine)
-                popt, _ = curve_fit(
+                popt, pcov = curve_fit(
                     model, ts - t_ref, vs, p0=(a0, b0, c_rel, d0), maxfev=self.maxfev
                 )
         except (RuntimeError, ValueError, TypeError):
@@ -316,7 +357,8 @@ class SinePredictor(Predictor):
             return None
         rms = float(np.sqrt(np.mean((_sine(ts - t_ref, a, b, c_rel, d) - vs) ** 2)))
         c = math.remainder(c_rel - b * t_ref, 2 * math.pi)
-        return SineFit(a, b, c, d, float(ts[-1]), rms)
+        cov = _covariance(pcov, popt)
+        return SineFit(a, b, c, d, float(ts[-1]), rms, float(t_ref), cov)
 
 
 class _Overrun(Exception):
@@ -341,6 +383,22 @@ class _Budget:
             return f(*args)
 
         return counted
+
+
+def _covariance(pcov: np.ndarray, popt: np.ndarray) -> np.ndarray | None:
+    """curve_fit's covariance in the sign convention the fit reports (A >= 0, B >= 0), or None
+    when it is not finite (a degenerate fit)."""
+    cov = np.asarray(pcov, dtype=float)
+    if cov.shape != (4, 4) or not np.all(np.isfinite(cov)):
+        return None
+    # Flipping A's sign (C + pi) or B's (C -> pi - C) flips the sign of that parameter's and
+    # C's deviations alike.
+    sign = np.ones(4)
+    if popt[0] < 0:
+        sign[0] = -1.0
+    if popt[1] < 0:
+        sign[1] = sign[2] = -1.0
+    return cov * np.outer(sign, sign)
 
 
 def _noise_floor(vs: np.ndarray) -> float:
