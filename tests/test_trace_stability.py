@@ -18,12 +18,12 @@ from stroke_search.loop.hand import HAND_DIR
 GOLDEN = {
     ("hard", 3, "none"): ("4b66bbdef996342effdbafd74fd74032159a216d2d93ac1459591fd6b9c4b86c", "50"),
     ("medium", 7, "none"): (
-        "45b450973fbafbf77eff8abd52378adb74c3bbbb6e15f761b5dd6d0db6283aa8",
+        "95ef23dd223f4edc2e0e233043c144c91105953f90411159d2d7b7aee07cdd3e",
         "70",
     ),
     ("hard", 5, "all"): ("55a285104f8b34be2f6a1cc8d16c9e95239c41441e37f7e6c7bf868595b02e8f", "20"),
     ("easy", 2, "camera"): (
-        "e326f8b09415a90331f6f331e73cdc5fc6e320420d92938976d1b92057e484d9",
+        "ba82f7d01251c863315100789155ffa95160b5bea2f15ca4c37436e4954f7e88",
         "100",
     ),
 }

@@ -38,7 +38,7 @@ class BallWatch:
         if track.timing is not None or est.ball[0] > GOALIE_X[0] - WATCH_FROM:
             # With the table's timing every frame counts (a bouncing ball's depth is no guide
             # to where it is); without, only those near the lines.
-            track.add(float(est.ball[0]), float(est.ball[1]), est.t)
+            track.add(float(est.ball[0]), float(est.ball[1]), est.t, est.goalie_y)
         return track.ended and self.finish()
 
     def finish(self) -> bool:

@@ -46,10 +46,23 @@ import numpy as np
 
 from batter.strokes.table import StrokeTable
 from batter.world.camera import CAMERA_POS, FOCAL
-from batter.world.model import BALL_REST_Z, CONTROL_DT, GOALIE_X, LINES_X, SCORING_BOX
+from batter.world.model import (
+    BALL_RADIUS,
+    BALL_REST_Z,
+    CONTROL_DT,
+    GOALIE_SIZE,
+    GOALIE_X,
+    LINES_X,
+    SCORING_BOX,
+)
 
 SHOT_SCATTER = 0.02
 """Shot-to-shot scatter of a stroke's crossing in one game, camera error included (m)."""
+SCATTER_PRIOR_SHOTS = 4.0
+"""How many repeated shots' worth of belief the tables' shot-to-shot scatter gets (1)."""
+MIN_SCATTER_FACTOR = 0.5
+"""The scatter is never taken below half what the tables imply: a few shots that happened to
+land close together prove little."""
 TIME_SCATTER = 0.07
 """Shot-to-shot scatter of a stroke's time to the goal line in one game (s): 0.04 to 0.06 s at
 the goalie lines in the plain game already, where nothing holds still."""
@@ -65,8 +78,15 @@ MIN_SPEED = 0.5
 REACH_ON = 0.6
 """How far past the last sample (m) the fitted line is trusted."""
 BACK_WITHIN = 0.6
-"""A ball set down again at the start this long after its table's time at the goal line (s),
-four spreads of that time, went there unhindered."""
+"""A ball set down again this much later or earlier than its stroke's expected time at the goal
+line (s), four spreads of that time, did not score: it was stopped and reset 3 s after its
+last touch, or went wide and off the field."""
+PAST_LINE = 0.1
+"""Samples this far past a goalie's line (m) still show the ball's path up to that goalie:
+one that was in the way sends the ball back from 0.1 m short of its line."""
+BLOCK_MARGIN = 0.03
+"""A path seen within this (m) of a goalie's box, beyond the ball's radius, ran into it: the
+seen goalie and the seen path are each good to 1 to 2 cm."""
 BACK_X = 0.0
 """A ball estimate behind this x (m) once the stroke's ball should be at the first goalie line
 is a new ball: a struck one that a goalie sent back takes seconds to get there."""
@@ -103,12 +123,17 @@ class Observation:
     """Ball y estimates (m)."""
     ts: list[float] = field(default_factory=list)
     """Their times (s)."""
+    goalies: list[np.ndarray] = field(default_factory=list)
+    """The goalies' corner y seen in each of those frames (m)."""
     t_back: float | None = None
     """When the game set a ball down at the start again (s), if it did."""
     ended: bool = False
 
-    def add(self, x: float, y: float, t: float | None = None) -> None:
-        """One frame's estimate; ``t`` defaults to one control step after the last one."""
+    def add(
+        self, x: float, y: float, t: float | None = None, goalies: np.ndarray | None = None
+    ) -> None:
+        """One frame's estimate; ``t`` defaults to one control step after the last one;
+        ``goalies``: the goalies' corner y seen in the same frame (m, NaN where unseen)."""
         if self.ended:
             return
         if t is None:
@@ -125,16 +150,7 @@ class Observation:
         self.xs.append(x)
         self.ys.append(y)
         self.ts.append(t)
-
-    def reached_goal(self, late: float = 0.0) -> bool:
-        """Whether the ball went unhindered to the goal line: with a table's timing, the game
-        set a new ball down by ``BACK_WITHIN`` after the table's time there, ``late`` (s)
-        added (a goal, or a ball wide of the posts that rolls off the floor); a ball that a
-        goalie stopped stays out until 3 s after its touch."""
-        if self.timing is None:
-            return True
-        due = self.timing[-1][1] + late + BACK_WITHIN
-        return self.t_back is not None and self.t_back - self.t0 <= due
+        self.goalies.append(np.full(len(GOALIE_X), np.nan) if goalies is None else goalies)
 
     def goal_late(self) -> float | None:
         """How late (s) against its table the ball crossed the goal line, if it scored: the
@@ -146,48 +162,92 @@ class Observation:
 
     def crossings(self, lines: Sequence[float] = GOALIE_X, late: float = 0.0) -> np.ndarray:
         """Seen y at each of ``lines`` (x, m), the goalie lines unless told, from the
-        bearings of the samples from ``NEAR`` short of the first goalie line on (see the
-        module's notes), the table's timing taken ``late`` (s) at the goal line; NaN at a
-        line the samples end too far short of (more than ``REACH_ON``), with fewer than
-        ``MIN_SAMPLES``, or for a ball that did not reach the goal line (``reached_goal``)."""
+        bearings of the samples from ``NEAR`` short of the first goalie line to the goal line
+        (see the module's notes), the table's timing taken ``late`` (s) at the goal line; NaN
+        at a line the samples end too far short of (more than ``REACH_ON``), with fewer than
+        ``MIN_SAMPLES``, or beyond the goalie that stopped the ball (``blocked_at``)."""
+        return self.seen(lines, late)[0]
+
+    def blocked_at(self, late: float = 0.0) -> int | None:
+        """The goalie (0..2) the ball was seen to run into, if any: the path seen up to its
+        line crosses it where the camera saw that goalie's box when the ball got there."""
+        return self.seen(GOALIE_X, late)[1]
+
+    def seen(self, lines: Sequence[float], late: float) -> tuple[np.ndarray, int | None]:
+        """``crossings`` and ``blocked_at`` together."""
         x, y, t = np.array(self.xs), np.array(self.ys), np.array(self.ts)
         out = np.full(len(lines), np.nan)
-        if len(x) < MIN_SAMPLES or not self.reached_goal(late):
-            return out
+        if len(x) < MIN_SAMPLES:
+            return out, None
         bearing = (y - CAMERA_POS[1]) / (x - CAMERA_POS[0])
         where: np.ndarray
-        if self.timing is not None:
-            # Time on the table's clock: since contact, slowed by the lateness.
-            flight = self.timing[-1][1] - self.contact
-            scale = flight / (flight + late) if flight > 0 and flight + late > 0 else 1.0
-            where = _x_along(self.timing, self.contact + (t - self.t0 - self.contact) * scale)
-            # A frame that puts the ball well short of where it should be is not of this ball
-            # in flight: it was stopped, or a new one is being set down.
-            ok = x >= where - BEHIND - 2 * _x_per_px(where)
-            x, bearing, where = x[ok], bearing[ok], where[ok]
-        else:
+        if self.timing is None:
             near = x >= GOALIE_X[0] - NEAR
             if near.sum() < MIN_SAMPLES:
-                return out
+                return out, None
             # x through time: a depth's error grows as its square (``_x_per_px``).
             dt = t - t[near].mean()
             along = _robust_line(dt[near], x[near], 1.0 / (x[near] - CAMERA_POS[0]) ** 4)
             if along is None or along[0] < MIN_SPEED:
-                return out
-            where = along[1] + along[0] * dt
-        keep = where >= GOALIE_X[0] - NEAR
-        if keep.sum() < MIN_SAMPLES or np.ptp(where[keep]) < 0.2:
-            return out
-        xk = where[keep]
-        inv = 1.0 / (xk - CAMERA_POS[0])
-        across = _robust_line(inv, bearing[keep], np.ones_like(inv))
-        if across is None:
-            return out
-        q, s = across
-        for i, gx in enumerate(lines):
-            if xk.min() - NEAR <= gx <= xk.max() + REACH_ON:
-                out[i] = float(s * (gx - CAMERA_POS[0]) + q + CAMERA_POS[1])
-        return out
+                return out, None
+            path = _fit_path(along[1] + along[0] * dt, bearing, np.inf)
+            return (_at(path, lines) if path else out), None
+        # Time on the table's clock: since contact, slowed by the lateness.
+        flight = self.timing[-1][1] - self.contact
+        scale = flight / (flight + late) if flight > 0 and flight + late > 0 else 1.0
+        where = _x_along(self.timing, self.contact + (t - self.t0 - self.contact) * scale)
+        # A frame that puts the ball well short of where it should be is not of this ball in
+        # flight: it was stopped, or a new one is being set down.
+        ok = x >= where - BEHIND - 2 * _x_per_px(where)
+        goalies = np.array(self.goalies)
+        # Line by line: the path seen up to a goalie's line says whether that goalie was in
+        # the way when the ball got there; past a goalie that was, the frames show a ball
+        # stopped or turned back, not the stroke's path.
+        for i, gx in enumerate(GOALIE_X):
+            path = _fit_path(where[ok], bearing[ok], gx + PAST_LINE)
+            if path is None:
+                return out, None
+            k = int(np.argmin(np.abs(where - gx)))
+            corner = goalies[k, i]
+            y_here = float(_at(path, (gx,))[0])
+            if np.isfinite(corner) and np.isfinite(y_here):
+                lo, hi = corner - BALL_RADIUS - BLOCK_MARGIN, corner + GOALIE_SIZE[1]
+                if lo <= y_here <= hi + BALL_RADIUS + BLOCK_MARGIN:
+                    seen = _at(path, lines)
+                    return np.where(np.array(lines) <= gx, seen, np.nan), i
+        path = _fit_path(where[ok], bearing[ok], LINES_X[-1])
+        return (_at(path, lines) if path else out), None
+
+
+def _fit_path(
+    where: np.ndarray, bearing: np.ndarray, upto: float
+) -> tuple[float, float, float, float] | None:
+    """(s, q, first x, last x) of the straight path through the bearings of the samples from
+    ``NEAR`` short of the first goalie line to x = ``upto`` (m): b = s + q / (x - x_c)."""
+    keep = (where >= GOALIE_X[0] - NEAR) & (where <= upto)
+    if keep.sum() < MIN_SAMPLES or np.ptp(where[keep]) < 0.2:
+        return None
+    xk = where[keep]
+    inv = 1.0 / (xk - CAMERA_POS[0])
+    across = _robust_line(inv, bearing[keep], np.ones_like(inv))
+    if across is None:
+        return None
+    q, s = across
+    return s, q, float(xk.min()), float(xk.max())
+
+
+def _at(path: tuple[float, float, float, float], lines: Sequence[float]) -> np.ndarray:
+    """The path's y at each of ``lines`` (m); NaN where the samples end too far short of it
+    (more than ``REACH_ON``)."""
+    s, q, first, last = path
+    return np.array(
+        [
+            s * (gx - CAMERA_POS[0]) + q + CAMERA_POS[1]
+            if first - NEAR <= gx <= last + REACH_ON
+            else np.nan
+            for gx in lines
+        ]
+    )
 
 
 def _x_along(timing: Sequence[tuple[float, float]], dt: np.ndarray) -> np.ndarray:
@@ -233,10 +293,14 @@ class StrokeLearner:
         self._base_std = np.array([[s.crossing(x).y_std for x in LINES_X] for s in strokes])
         self.timing = {s.name: _timing(s) for s in strokes}
         """Each stroke's (x (m), time after the decision (s)) of its crossings, or None."""
-        self._bias_var = np.maximum(self._base_std**2 - scatter**2, 0.0)
+        self._scatter_var = np.minimum(self._base_std**2, scatter**2)
+        """Each stroke's shot-to-shot variance at each line as the tables imply it (m^2)."""
+        self._bias_var = self._base_std**2 - self._scatter_var
         """Prior variance of each stroke's bias at each line (m^2)."""
         self._n = np.zeros_like(self._base_y)
         self._residual_sum = np.zeros_like(self._base_y)
+        self._seen: list[list[np.ndarray]] = [[] for _ in strokes]
+        """Each stroke's residuals (seen minus table, m) of every ball seen, per line."""
         t_line = np.array([[s.crossing(x).t for x in GOALIE_X] for s in strokes])
         self._t_goal = np.array([s.crossing(LINES_X[-1]).t for s in strokes])
         self._t_std = np.array([[s.crossing(x).t_std for x in GOALIE_X] for s in strokes])
@@ -283,35 +347,58 @@ class StrokeLearner:
             return
         j = self.names.index(obs.stroke)
         expected = float(self._lateness()[j])
-        if not obs.reached_goal(expected):
-            return  # stopped on its way: what was seen of it is no stroke's path
         # If it scored, its own time at the goal line says where it was along the way (under
-        # encoder offsets or a slope a ball is 0.2 s off its table's time and more).
+        # encoder offsets or a slope a ball is 0.2 s off its table's time and more). A ball
+        # set down again much later than expected was stopped, and the next one set down 3 s
+        # after its last touch.
         late = obs.goal_late()
-        scored = late is not None and np.isfinite(late)
+        scored = late is not None and abs(late - expected) <= BACK_WITHIN
         if scored:
             assert late is not None
-            seen = obs.crossings(LINES_X, late)
-            scored = abs(seen[-1]) < MOUTH - MOUTH_MARGIN
+            seen, blocked = obs.seen(LINES_X, late)
+            scored = blocked is None and abs(seen[-1]) < MOUTH - MOUTH_MARGIN
         if not scored:
             seen = obs.crossings(LINES_X, expected)
         ok = np.isfinite(seen)
         self._n[j, ok] += 1
         self._residual_sum[j, ok] += seen[ok] - self._base_y[j, ok]
+        if ok.any():
+            self._seen[j].append(seen - self._base_y[j])
         if scored:
             assert late is not None
             self._t_n[j] += 1
             self._t_sum[j] += late
 
+    def scatter_factor(self) -> float:
+        """How much more (or less) a stroke's balls scatter from shot to shot in this game than
+        the tables imply (1): the strokes played more than once say, as the variance of their
+        residuals about each stroke's mean in units of that stroke's implied scatter, pooled
+        with ``SCATTER_PRIOR_SHOTS`` shots' worth of the tables' word. Bumps twice as high,
+        for one, make a stroke's ball land 10 cm apart from one shot to the next."""
+        ss, dof = 0.0, 0
+        for j, rows in enumerate(self._seen):
+            if len(rows) < 2:
+                continue
+            r = np.array(rows)
+            ok = np.isfinite(r).all(axis=0) & (self._scatter_var[j] > 0)
+            if not ok.any():
+                continue
+            d2 = (r[:, ok] - r[:, ok].mean(axis=0)) ** 2 / self._scatter_var[j, ok]
+            # The lines of one ball are one path: one degree of freedom a ball, not four.
+            ss += float(d2.mean(axis=1).sum())
+            dof += len(rows) - 1
+        phi2 = (SCATTER_PRIOR_SHOTS + ss) / (SCATTER_PRIOR_SHOTS + dof)
+        return float(np.sqrt(max(phi2, MIN_SCATTER_FACTOR**2)))
+
     def _corrections(self) -> tuple[np.ndarray, np.ndarray]:
-        c2 = self.scatter**2
-        denom = self._n * self._bias_var + c2
+        c2 = self.scatter_factor() ** 2 * self._scatter_var
         n = self._n
+        denom = n * self._bias_var + c2
         mean_r = np.divide(self._residual_sum, n, out=np.zeros_like(n), where=n > 0)
-        bias = mean_r * n * self._bias_var / denom
-        post_var = self._bias_var * c2 / denom
-        spread = np.sqrt(post_var + np.minimum(c2, self._base_std**2))
-        return bias, spread
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shrink = np.where(denom > 0, n * self._bias_var / denom, 0.0)
+            post_var = np.where(denom > 0, self._bias_var * c2 / denom, self._bias_var)
+        return mean_r * shrink, np.sqrt(post_var + c2)
 
     def corrections(self) -> tuple[np.ndarray, np.ndarray]:
         """(bias (m), spread for the next shot (m)) at the goalie lines, each (strokes, 3)."""

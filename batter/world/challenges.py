@@ -68,6 +68,25 @@ class Challenge:
     def has_ground(self) -> bool:
         return self.ground_tilt_deg > 0 or self.ground_bump_height > 0
 
+    @property
+    def strokes(self) -> str:
+        """The named challenge whose searched strokes this one plays: a stress level plays its
+        base's (``all2x`` the strokes of ``all``), any other its own name's."""
+        return self.name.split("+", 1)[0].removesuffix(f"{STRESS:g}x")
+
+    def scaled(self, factor: float, name: str | None = None) -> Challenge:
+        """Every magnitude times ``factor``, as a challenge named ``name`` (by default this
+        one's name with ``<factor>x`` after it)."""
+        return dataclasses.replace(
+            self,
+            name=name or f"{self.name}{factor:g}x",
+            camera_bias_px=(factor * self.camera_bias_px[0], factor * self.camera_bias_px[1]),
+            camera_tail_px=factor * self.camera_tail_px,
+            encoder_offset=factor * self.encoder_offset,
+            ground_tilt_deg=factor * self.ground_tilt_deg,
+            ground_bump_height=factor * self.ground_bump_height,
+        )
+
     def with_overrides(self, **values: object) -> Challenge:
         """A copy with the given fields replaced (None leaves a field as it is)."""
         changes = {k: v for k, v in values.items() if v is not None}
@@ -104,22 +123,25 @@ CAMERA = {"camera_bias_px": (2.0, 1.5), "camera_tail_px": 0.5}
 ENCODERS = {"encoder_offset": 0.01}
 GROUND = {"ground_tilt_deg": 0.5, "ground_bump_height": 0.015}
 
-CHALLENGES = {
-    c.name: c
-    for c in (
-        Challenge("none"),
-        Challenge("camera", **CAMERA),  # type: ignore[arg-type]
-        Challenge("encoders", **ENCODERS),  # type: ignore[arg-type]
-        Challenge("ground", **GROUND),  # type: ignore[arg-type]
-        Challenge("all", **CAMERA, **ENCODERS, **GROUND),  # type: ignore[arg-type]
-    )
-}
+STRESS = 2.0
+"""The stress level's factor on every named magnitude (1)."""
+
+_NAMED = (
+    Challenge("none"),
+    Challenge("camera", **CAMERA),  # type: ignore[arg-type]
+    Challenge("encoders", **ENCODERS),  # type: ignore[arg-type]
+    Challenge("ground", **GROUND),  # type: ignore[arg-type]
+    Challenge("all", **CAMERA, **ENCODERS, **GROUND),  # type: ignore[arg-type]
+)
+CHALLENGES = {c.name: c for c in (*_NAMED, _NAMED[-1].scaled(STRESS))}
 """Named challenges. What they do: a 2 px bias moves a goalie's estimate by 4 to 6 cm, and
 the 2-dof tails put about one edge in twenty more than 2 px off; 10 mrad of encoder offset per
 joint (five times the search's default noise) moves a stroke's goalie-line crossings by
 several centimetres; a 0.5 degree slope drifts a ball about 10 cm sideways over its 2 s to the
-goal, and 1.5 cm bumps deflect it by as much again. The options of ``batter-play`` set any
-magnitude; the README reports where the robot's limits are."""
+goal, and 1.5 cm bumps deflect it by as much again. ``all2x``, the stress level, is ``all``
+with every magnitude doubled: a (4, 3) px bias with 1 px tails, 20 mrad encoder offsets, a 1
+degree slope and 3 cm bumps (the largest the terrain takes). The options of ``batter-play`` set
+any magnitude; the README reports where the robot's limits are."""
 
 
 def get_challenge(name: str) -> Challenge:

@@ -52,17 +52,20 @@ def test_posterior_shrinks_the_bias_and_the_spread():
     learner = StrokeLearner([wide, narrow])
     bias, spread = learner.corrections()
     assert np.all(bias == 0) and np.allclose(spread, [[0.08] * 3, [0.02] * 3])
-    sb2, c2 = 0.08**2 - SHOT_SCATTER**2, SHOT_SCATTER**2
+    sb2 = 0.08**2 - SHOT_SCATTER**2
     previous = 0.08
     for n in (1, 2, 3):
         learner.learn(_seen("wide", 0.05))
         learner.learn(_seen("narrow", 0.05))
         bias, spread = learner.corrections()
-        assert bias[0] == pytest.approx([0.05 * n * sb2 / (n * sb2 + c2)] * 3)
-        assert spread[0, 0] < previous and spread[0, 0] > SHOT_SCATTER
+        # Balls that land on the same spot every time say the scatter is smaller than the
+        # tables imply; the learner takes that at the game's scatter factor.
+        c = learner.scatter_factor() * SHOT_SCATTER
+        assert bias[0] == pytest.approx([0.05 * n * sb2 / (n * sb2 + c**2)] * 3)
+        assert spread[0, 0] < previous and spread[0, 0] > c
         previous = spread[0, 0]
         # Within the shot scatter already: nothing to learn.
-        assert np.all(bias[1] == 0) and np.allclose(spread[1], 0.02)
+        assert np.all(bias[1] == 0) and np.allclose(spread[1], c)
 
 
 def test_urgency_relaxes_caution_as_time_runs_out():
