@@ -13,9 +13,12 @@ is robust: most of those frames within ``still_px`` of their median, so that one
 frame of a heavy-tailed camera does not make a resting ball look as if it moved.
 
 Calibration: the game always sets the ball down at a known spot, so each frame of a resting
-ball there shows where the camera's image is off. The median of those residuals (px) is the
-camera's bias, and it is taken out of every blob. A camera without bias yields a calibration of
-zero within a few hundredths of a pixel, so the original game is unchanged.
+ball there shows where the camera's image is off. A 20 % trimmed mean of those residuals (px)
+is the camera's bias, and it is taken out of every blob. A camera without bias yields a
+calibration of zero within a few hundredths of a pixel. The calibration settles over the first
+frames of a resting ball, so each Estimate says which calibration it was computed under
+(``Estimate.bias``): eq. (3) is linear in the pixel, and whoever keeps goalie positions for
+long (the fits' ten seconds of samples) re-expresses them when it moves (``y_per_px``).
 """
 
 from __future__ import annotations

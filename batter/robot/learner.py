@@ -11,9 +11,11 @@ The model, per stroke and line: the table's spread s splits into a bias b that h
 game (prior N(0, s_b^2)) and a scatter from shot to shot, camera error included, of
 ``SHOT_SCATTER`` (s^2 = s_b^2 + SHOT_SCATTER^2; 1 to 1.6 cm measured under every challenge at
 once). After n shots with mean residual r (seen minus table), b's posterior mean is
-r n s_b^2 / (n s_b^2 + c^2) and its variance s_b^2 c^2 / (n s_b^2 + c^2) (c = SHOT_SCATTER);
+r n s_b^2 / (n s_b^2 + c^2) and its variance s_b^2 c^2 / (n s_b^2 + c^2), c the scatter;
 the next shot's spread is that variance plus c^2. With no shots this is the table exactly; a
-stroke whose table spread is already within the scatter learns nothing. Time to the goal line
+stroke whose table spread is already within the scatter learns nothing. The scatter itself is
+the tables' times a factor the game teaches (``scatter_factor``): how far the balls of strokes
+played more than once land from each stroke's mean. Time to the goal line
 is learned the same way (c = ``TIME_SCATTER``), and a lateness there shared out along the way
 in proportion to the time since contact, as a speed error would be.
 
@@ -25,15 +27,22 @@ last): an airborne ball at x = 0.6 reads as 1.7. Its bearing from the camera com
 column and is good everywhere (a pixel is 1/160 rad, and the ball's height does not enter):
 the estimate lies on the right ray whatever its depth, so b = (y - y_c) / (x - x_c) is what the
 samples measure well. Where the ball was along x comes from the stroke's table, which says
-when its ball crosses each line (a 0.1 s spread). A straight path y = y0 + s x has
+when its ball crosses each line (a 0.1 s spread), stretched to the ball's own time at the goal
+line when it scored (under encoder offsets or a slope a ball can be 0.2 s off its table). A
+straight path y = y0 + s x has
 b = s + q / (x - x_c) exactly, with q = y0 - y_c + s x_c; a line in 1 / (x - x_c) through the
 bearings gives s and q, and the crossing at a line g is s (g - x_c) + q + y_c. An error dx in
 where the ball was moves that by q / (g - x_c) dx: every path starts half a metre in front of
 the camera on its axis, so q is under 0.2 m, and even 0.4 m of x (0.1 s) moves a crossing by
 under 2 cm, by under 5 mm for the usual |q| < 0.05 m. Samples from ``NEAR`` short of the
-first goalie line on are used (a rolling ball's path is close to straight over those 1.5 m).
-Without a table's timing (``crossings()`` alone) the ball's x through time is a line fitted to
-the depths, weighted by how good each is: right for a ball that rolls.
+first goalie line to the goal line are used (a rolling ball's path is close to straight over
+those 1.6 m). The path is fitted up to each goalie's line in turn, and where it meets that
+goalie's box as the camera saw the box when the ball got there, the ball was stopped: what the
+frames show after that is no stroke's path, and only the lines up to that goalie are learned.
+A ball wide of the posts is learned like any other (the goal mouth then keeps the chooser off
+its stroke). Without a table's timing (``crossings()`` of an ``Observation`` made without one)
+the ball's x through time is a line fitted to the depths, weighted by how good each is: right
+for a ball that rolls.
 """
 
 from __future__ import annotations
@@ -70,7 +79,7 @@ MOUTH_MARGIN = 0.05
 """A ball seen to cross the goal line this far inside the mouth (m), three times the error of
 seen crossings, scored: the game set its successor down the moment it crossed."""
 NEAR = 0.35
-"""Samples within this x of a line (m) measure its crossing."""
+"""Samples from this far short of the first goalie line (m) on measure a ball's path."""
 MIN_SAMPLES = 5
 """Fewest samples that measure a ball's crossings."""
 MIN_SPEED = 0.5
@@ -94,8 +103,8 @@ BEHIND = 0.5
 """How far (m) a ball in flight may be behind where its table's timing puts it, beyond two
 pixels of depth error (a bouncing ball only ever reads too far): 0.1 s of timing spread."""
 TURN_BACK = 0.3
-"""A ball whose x falls this far below its largest (m), beyond what the camera's depth error
-allows there, was blocked or reset: the path ends there."""
+"""Without a table's timing: a ball whose x falls this far below its largest (m), beyond what
+the camera's depth error allows there, was blocked or reset, and its path ends there."""
 MOUTH = SCORING_BOX[1][1]
 """Half-width of the goal mouth (m)."""
 _FH = FOCAL * (CAMERA_POS[2] - BALL_REST_Z)
