@@ -59,7 +59,7 @@ def main() -> int:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for challenge in a.challenges.split(","):
         base = challenge.split("@", 1)[0]
-        strokes = per.get(challenge, plain or str(default_dir(base)))
+        strokes = per.get(challenge, plain or str(default_dir(get_challenge(base).strokes)))
         for rules in a.rules.split(","):
             for name in a.levels.split(","):
                 specs = [
