@@ -11,6 +11,7 @@ import time
 import numpy as np
 import optuna
 import pytest
+from helpers import ROOT
 from optuna.trial import TrialState
 
 from batter.robot.fsm import Robot
@@ -81,6 +82,10 @@ def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     name = SearchConfig("center", 0.0, 1, rollouts=4).study_name
     cmd = [sys.executable, "-m", "stroke_search", "--target", "center", "--trials", "60"]
     cmd += ["--rollouts", "4", "--batch", "2", "--out", str(out), "--quiet"]
+    # Sixty trials of four rollouts may find nothing that scores from READY, and the resumed
+    # sampler draws other points than an unbroken run would: start from the shipped stroke, so
+    # that what this test sees is the kill and the resume, not the luck of a short search.
+    cmd += ["--warm-start", str(ROOT / "strokes")]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 240
     before = []

@@ -137,10 +137,23 @@ def _terminate_as_interrupt() -> Any:
 
 def launch(prog: str, module: str) -> int:
     """An installed command: import ``module`` and run its ``main`` inside ``run``, so that an
-    interrupt while the heavy modules load is handled like one later."""
+    interrupt while the heavy modules load is handled like one later.
+
+    Ctrl-C and SIGTERM are held while the modules load: a KeyboardInterrupt raised inside an
+    extension module's initialisation (MuJoCo's) comes out as an ImportError. Held, the signal
+    arrives as soon as the import is done, and ends the command in one line as any other."""
     from importlib import import_module
 
-    return run(prog, lambda: int(import_module(module).main()))
+    def body() -> int:
+        held = {signal.SIGINT, signal.SIGTERM}
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        try:
+            program = import_module(module)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        return int(program.main())
+
+    return run(prog, body)
 
 
 def add_seed(ap: argparse.ArgumentParser, default: int | None, what: str = "seed") -> None:

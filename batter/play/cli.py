@@ -23,7 +23,14 @@ import numpy as np
 from batter.base.atomic import VIDEO_WRITERS, check_output
 from batter.base.cli import ArgumentParser, finite_float, pixel_pair, positive_int, run, seed_int
 from batter.base.errors import BatterError
-from batter.play.evaluate import GameSpec, new_game, parse_seeds, play_many, table_lines
+from batter.play.evaluate import (
+    GameSpec,
+    format_score,
+    new_game,
+    parse_seeds,
+    play_many,
+    table_lines,
+)
 from batter.play.trace import TraceWriter
 from batter.robot.fsm import Robot
 from batter.strokes.mix import load_set
@@ -132,10 +139,6 @@ def challenge_of(a: argparse.Namespace) -> Challenge:
         ground_tilt_deg=a.ground_tilt,
         ground_bump_height=a.ground_bumps,
     )
-
-
-def format_score(score: float) -> str:
-    return f"{score:.2f}".rstrip("0").rstrip(".")
 
 
 @dataclass(frozen=True)

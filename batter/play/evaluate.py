@@ -125,6 +125,7 @@ def play_many(specs: list[GameSpec], jobs: int | None = None) -> list[GameRow]:
 
 
 def format_score(score: float) -> str:
+    """Points as the command line prints them: 100, 97.5, never 100.00."""
     return f"{score:.2f}".rstrip("0").rstrip(".")
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from batter.base.atomic import save_figure, save_npz, write_json
 from batter.base.errors import BatterError
 from batter.base.htmlpage import write_page
+from batter.play.evaluate import format_score
 from batter.robot.fsm import STATES, Robot
 from batter.world.game import Game, GameResult, StepRecord
 from batter.world.goalies import HALF_WIDTH
@@ -166,11 +167,6 @@ def num(v: float | None, fmt: str) -> str:
     if text[0] in "+-" and text.lstrip("+-").strip("0.") == "":
         text = format(0.0, fmt)
     return text
-
-
-def format_score(score: float) -> str:
-    """Points as the command line prints them: 100, 97.5, never 100.00."""
-    return f"{score:.2f}".rstrip("0").rstrip(".")
 
 
 # --- the FSM's timeline ------------------------------------------------------------------------

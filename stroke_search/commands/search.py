@@ -19,6 +19,7 @@ from typing import Any
 
 import optuna
 
+from batter.base.atomic import write_json
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable, load, save
@@ -26,7 +27,7 @@ from batter.world.physics import read_physics
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
-from stroke_search.loop.run_folder import ResumeConflict, RunFolder, write_json
+from stroke_search.loop.run_folder import ResumeConflict, RunFolder
 from stroke_search.loop.search import SearchResult, run_search, warm_start_params, write_outputs
 from stroke_search.loop.study import open_storage
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets

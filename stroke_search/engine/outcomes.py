@@ -89,10 +89,7 @@ class RolloutResult:
     def concat(cls, parts: list[RolloutResult]) -> RolloutResult:
         """One result of the rollouts of ``parts``, in order (each rollout is independent of
         the others run beside it, so the halves of a run are the run)."""
-        arrays = {
-            f: np.concatenate([getattr(p, f) for p in parts])
-            for f in ARRAY_FIELDS
-        }
+        arrays = {f: np.concatenate([getattr(p, f) for p in parts]) for f in ARRAY_FIELDS}
         return cls(**arrays, paths=tuple(q for p in parts for q in p.paths))
 
     @property

@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from batter.base.cli import MAX_ROLLOUTS, MAX_SEED
 from batter.base.errors import BatterError, OutOfRange, choose
 from batter.world import tx90l
 from stroke_search.engine.noise import PRESETS
@@ -25,12 +26,8 @@ is measured from: its setup time and crossing times count from there."""
 
 MAX_TRIALS = 100_000
 """Most trials one study may ask for: a study's history lives in memory (trials)."""
-MAX_ROLLOUTS = 1024
-"""Most noisy rollouts per trial: each holds a ball path in memory (rollouts)."""
 MAX_BATCH = 256
 """Most trials rolled out in one batched call (trials)."""
-MAX_SEED = 2**32 - 1
-"""Largest seed: NumPy's and Optuna's generators take 32-bit seeds."""
 
 STUDY_FIELDS = (
     "target",

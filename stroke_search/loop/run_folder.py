@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from batter.base.atomic import replacing
 from batter.base.errors import BatterError, StorageError
 from stroke_search.loop.config import SearchConfig, read_config
 from stroke_search.loop.study import JOURNAL_NAME
@@ -31,16 +30,6 @@ from stroke_search.loop.verdict import Standing, Verdict
 ROLLOUTS = "rollouts.npz"
 FILM = "film.npz"
 WINNER_PATHS = "winner_paths.png"
-
-
-def write_json(path: Path, data: object) -> None:
-    """Strict JSON (no NaN), written whole or not at all."""
-    try:
-        text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    except ValueError as e:
-        raise StorageError(f"cannot write {path}: {e}") from None
-    with replacing(path) as tmp:
-        tmp.write_text(text)
 
 
 @dataclass(frozen=True)

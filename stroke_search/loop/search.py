@@ -13,6 +13,7 @@ import numpy as np
 import optuna
 from optuna.trial import TrialState
 
+from batter.base.atomic import write_json
 from batter.base.errors import BatterError
 from batter.strokes.table import Stroke, StrokeTable, save
 from batter.world.physics import WorldPhysics, read_physics
@@ -28,7 +29,7 @@ from stroke_search.loop.cost import CostTerms, CostWeights, rollout_costs, strok
 from stroke_search.loop.interrupt import GentleStop
 from stroke_search.loop.pruning import make_pruner, stages
 from stroke_search.loop.remeasure import moved
-from stroke_search.loop.run_folder import RunFolder, RunSummary, write_json
+from stroke_search.loop.run_folder import RunFolder, RunSummary
 from stroke_search.loop.study import distributions, make_sampler, open_storage, open_study
 from stroke_search.loop.targets import parse_target
 from stroke_search.loop.verdict import Verdict
