@@ -102,3 +102,26 @@ def test_an_installed_wheel_plays_from_another_folder(tmp_path):
     )
     assert installed.returncode == 0, installed.stderr
     assert installed.stdout == editable.stdout and installed.stdout.startswith("score: ")
+
+
+def test_the_results_stack_is_pinned_and_made_the_shipped_strokes():
+    """The packages that compute results are pinned, installed at their pins, and are the ones
+    every shipped table was measured with: a stroke or digest made with others is not the one
+    this checkout reproduces."""
+    from importlib.metadata import version
+
+    from batter.strokes.table import DEFAULT_DIR, load_dir
+
+    deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    pins = dict(d.split("==") for d in deps if "==" in d)
+    assert {"mujoco", "numpy", "pin", "optuna"} <= set(pins)
+    for name, pinned in pins.items():
+        assert version(name) == pinned, f"{name} {version(name)} installed, {pinned} pinned"
+    made_with = {"mujoco": "mujoco", "pinocchio": "pin", "optuna": "optuna", "numpy": "numpy"}
+    dirs = [DEFAULT_DIR, *(d for d in DEFAULT_DIR.iterdir() if d.is_dir() and d.name[0] != "_")]
+    tables = [t for d in dirs for t in load_dir(d)]
+    assert len(tables) > 7
+    for t in tables:
+        recorded = t.provenance["versions"]
+        for key, dist in made_with.items():
+            assert recorded[key] == pins[dist], (t.name, key, recorded[key])
