@@ -58,6 +58,8 @@ def test_a_search_table_rests_where_the_robot_waits_and_mixes_with_the_shipped(t
     assert table.provenance["measured_from"] == "ready"
     summary = json.loads((tiny_run / "summary.json").read_text())
     assert summary["verdict"]["winner"]["name"] == "search_left"
+    said = table.provenance["verdict"]
+    assert said["playable"] == (not summary["verdict"]["problems"])
     r = subprocess.run(
         play_cmd("--level", "easy", "--strokes", str(DEFAULT_DIR), str(tiny_run / "strokes")),
         capture_output=True,
@@ -66,6 +68,8 @@ def test_a_search_table_rests_where_the_robot_waits_and_mixes_with_the_shipped(t
     )
     assert r.returncode == 0, r.stderr
     assert f"{tiny_run / 'strokes' / 'search_left.json'} replaces" in r.stdout
+    # A tiny search's winner is rarely good enough; if its verdict said so, so does the game.
+    assert ("NOT good enough to play" in r.stdout) == (not said["playable"])
     assert "score:" in r.stdout
     # Alone, it plays as it is.
     r = subprocess.run(

@@ -247,7 +247,11 @@ def test_slow_model_evaluations_play_the_same_game(tmp_path, monkeypatch):
     sine = pred._sine
 
     def slow(*args):
-        time.sleep(2e-4)  # about ten times an evaluation's own cost
+        # About ten times an evaluation's own cost, in CPU time: the compute rule counts the
+        # controller's CPU, so a sleep would not make it slower.
+        end = time.process_time() + 2e-4
+        while time.process_time() < end:
+            pass
         return sine(*args)
 
     monkeypatch.setattr(pred, "_sine", slow)

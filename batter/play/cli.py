@@ -212,7 +212,7 @@ def play(argv: list[str] | None = None) -> int:
     if physics is not None and not a.quiet:
         print(f"physics: {physics.path} (sha256 {physics.sha256[:12]})")
     if a.seeds is not None:
-        return play_seeds(a, spec, stroke_set.replaced)
+        return play_seeds(a, spec, stroke_set.notes)
     game, robot = new_game(spec)
     tables = robot.strokes
     hooks: list[Callable[[StepRecord], None]] = []
@@ -273,7 +273,7 @@ def play(argv: list[str] | None = None) -> int:
             progress_shown = True
 
     if not a.quiet:
-        for line in stroke_set.replaced:
+        for line in stroke_set.notes:
             print(f"strokes: {line}")
         print(
             f"level {level.name}, rules {level.rules}, seed {a.seed}, "

@@ -34,6 +34,13 @@ class StrokeSet:
     entries: tuple[LoadedTable, ...]
     replaced: tuple[str, ...]
     """One line per table a later source replaced."""
+    doubts: tuple[str, ...] = ()
+    """One line per table its own search judged not good enough to play (it still plays)."""
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What a player should be told about the mix, one line each."""
+        return self.replaced + self.doubts
 
     @property
     def tables(self) -> list[StrokeTable]:
@@ -87,7 +94,17 @@ def load_set(sources: list[Path]) -> StrokeSet:
             entries = [*keep, new]
     entries.sort(key=lambda e: e.table.name)
     check_rest(entries)
-    return StrokeSet(tuple(entries), tuple(replaced))
+    return StrokeSet(tuple(entries), tuple(replaced), tuple(_doubts(entries)))
+
+
+def _doubts(entries: list[LoadedTable]) -> list[str]:
+    out = []
+    for e in entries:
+        verdict = e.table.provenance.get("verdict")
+        if isinstance(verdict, dict) and verdict.get("playable") is False:
+            why = "; ".join(str(p) for p in verdict.get("problems", [])) or "no reason recorded"
+            out.append(f"{e.path}: its search judged it NOT good enough to play ({why})")
+    return out
 
 
 def check_rest(entries: list[LoadedTable]) -> None:

@@ -87,7 +87,7 @@ class GameResult:
     wall_time: float
     """Wall-clock time of the whole game (s)."""
     compute_times: np.ndarray
-    """Wall-clock time of each controller call (s)."""
+    """CPU time of this process during each controller call (s): what the compute rule counts."""
 
 
 class Game:
@@ -207,13 +207,16 @@ class Game:
         """One control step: observe, ask the controller, advance the world 0.02 s."""
         m, d, ref = self.model, self.data, self.referee
         obs = self.observe()
-        # The compute rule is the game's, and it is about real time: a controller that thinks
-        # too long loses points, on whatever machine plays. So it stays on the wall clock, and
-        # is the one thing here that may make a replay differ. Nothing the world or the robot
-        # decides may read a clock (the robot bounds its fits by counted evaluations).
-        t0 = time.perf_counter()
+        # The compute rule is the game's: a controller that thinks too long loses points, on
+        # whatever machine plays. Thinking is the CPU time it spends (this process's, so a
+        # controller's own threads count), not the wall clock: on a shared machine the wall
+        # clock also counts the time the process waits for a core, and a robot that scored 100
+        # alone lost a point in a batch of games run beside other work. It is the one thing
+        # here that may make a replay differ. Nothing the world or the robot decides may read
+        # a clock (the robot bounds its fits by counted evaluations).
+        t0 = time.process_time()
         setpoint = self.controller.step(obs)
-        spent = time.perf_counter() - t0
+        spent = time.process_time() - t0
         self._compute.append(spent)
         ref.compute_time(self.t, spent)
         # The servo drives the sensed joint to the setpoint, so the true one ends offset.

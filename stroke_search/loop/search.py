@@ -384,7 +384,12 @@ def write_outputs(
     written = []
     if result.winner is not None:
         p = folder.strokes / f"{result.winner.name}.json"  # a stroke directory of its own
-        save(result.winner, p)
+        winner = result.winner
+        if verdict is not None:
+            # The table says what its search thought of it, so that whoever plays it is told.
+            said = {"playable": verdict.playable, "problems": list(verdict.problems)}
+            winner = dataclasses.replace(winner, provenance={**winner.provenance, "verdict": said})
+        save(winner, p)
         written.append(p)
         for t in result.top[1:]:
             q = folder.top / f"{t.name}.json"

@@ -822,7 +822,8 @@ def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> s
         "setup and crossing times counted from the decision in that pose, except the search "
         "history, importances and parameters, which are the search's own.</p>"
         + (
-            f"<p>{s.unplayable_top} of the top candidates were left out: none of their balls "
+            f"<p>{s.unplayable_top} of the top candidates "
+            f"{'was' if s.unplayable_top == 1 else 'were'} left out: none of their balls "
             "scored when measured again.</p>"
             if s.unplayable_top
             else ""
@@ -843,7 +844,10 @@ def _tables(folder: RunFolder, names: list[str]) -> dict[str, StrokeTable]:
     return out
 
 
-def winner_html(w: StrokeTable, rel: str) -> str:
+def winner_html(w: StrokeTable, rel: str, path: str | None = None) -> str:
+    """The winner's section; ``rel`` links its table from the report, ``path`` (default
+    ``rel``) is how the commands shown name it: from where the search was run."""
+    cmd = html.escape(path or rel)
     params = w.provenance.get("params", {})
     p = (
         ", ".join(
@@ -856,8 +860,8 @@ def winner_html(w: StrokeTable, rel: str) -> str:
     return (
         f"<h2>The winner: {html.escape(w.name)}</h2>"
         f"<p>Table <a href='{html.escape(rel)}'>{html.escape(rel)}</a> (play it with "
-        f"<code>batter-play --strokes {html.escape(rel)}</code>, or watch it alone with "
-        f"<code>batter-play --replay {html.escape(rel)} --video stroke.gif</code>). "
+        f"<code>batter-play --strokes {cmd}</code>, or watch it alone with "
+        f"<code>batter-play --replay {cmd} --video stroke.gif</code>). "
         f"Setup {w.setup_time:.2f} s from the decision to the swing, contact at "
         f"{num(w.contact_time, '.2f')} s, ball {w.ball_speed:.2f} m/s at the first goalie line, "
         f"goal line reached at {num(w.crossings[-1].t, '.2f')} ± {num(w.crossings[-1].t_std, '.2f')} s; "
@@ -1053,7 +1057,13 @@ def build_search_report(run_dir: Path) -> Path:
     if top:
         winner = tables.get(top[0][0])
         if winner is not None:
-            parts.append(winner_html(winner, f"../strokes/{winner.name}.json"))
+            parts.append(
+                winner_html(
+                    winner,
+                    f"../strokes/{winner.name}.json",
+                    str(folder.strokes / f"{winner.name}.json"),
+                )
+            )
         names = [n for n, _ in top]
         results = [r for _, r in top]
         draw_fan(

@@ -31,6 +31,28 @@ def test_a_later_table_replaces_one_of_the_same_name(tmp_path):
     assert s.replaced == (f"{mine} replaces {DEFAULT_DIR / 'search_left.json'}",)
 
 
+def test_a_table_its_search_judged_unplayable_plays_with_a_note(tmp_path):
+    src = json.loads((DEFAULT_DIR / "search_left.json").read_text())
+    verdict = {"playable": False, "problems": ["lands 1.05 m off its target"]}
+    bad = copy_table(
+        DEFAULT_DIR / "search_left.json",
+        tmp_path / "mine" / "search_left.json",
+        provenance={**src["provenance"], "verdict": verdict},
+    )
+    good = copy_table(
+        DEFAULT_DIR / "search_right.json",
+        tmp_path / "mine" / "search_right.json",
+        provenance={**src["provenance"], "verdict": {"playable": True, "problems": []}},
+    )
+    s = load_set([DEFAULT_DIR, bad.parent])
+    assert s.doubts == (
+        f"{bad}: its search judged it NOT good enough to play (lands 1.05 m off its target)",
+    )
+    assert s.notes == s.replaced + s.doubts and len(s.replaced) == 2
+    assert good not in [line.split(":")[0] for line in s.doubts]
+    assert load_set([DEFAULT_DIR]).doubts == ()
+
+
 def test_a_later_table_replaces_one_of_the_same_target(tmp_path):
     mine = copy_table(DEFAULT_DIR / "search_left.json", tmp_path / "my_left.json", name="my_left")
     s = load_set([DEFAULT_DIR, mine])
