@@ -62,7 +62,8 @@ class Verdict:
         head = f"verdict for {w.name} (target {self.target}, y {self.target_y:+.2f} m): " + (
             "good enough to play" if self.playable else "NOT good enough to play"
         )
-        out = [head]
+        # The progress line showed the trials' own costs; say why these differ.
+        out = [head, "  measured again from READY, where the robot waits, under fresh noise draws:"]
         out.append(
             f"  winner   {w.name:16s} cost {w.cost:.3f}  goal y {_y(w.goal_y)} ± {w.goal_std:.3f} m"
             f"  success {w.success:.2f}"
