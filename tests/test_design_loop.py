@@ -131,6 +131,12 @@ def test_a_set_in_one_command(tmp_path):
     assert names == ["search_left.json", "search_y-0.35.json"]
     for target in ("left", "y-0.35"):
         assert (out / target / "config.json").is_file()
+        # The set's copy of each winner says what its search thought of it, as its own does.
+        name = "search_left" if target == "left" else "search_y-0.35"
+        mine = load(out / "strokes" / f"{name}.json").provenance["verdict"]
+        assert mine == load(out / target / "strokes" / f"{name}.json").provenance["verdict"]
+        summary = json.loads((out / target / "summary.json").read_text())
+        assert mine["playable"] == (not summary["verdict"]["problems"])
     page = (out / "report" / "index.html").read_text()
     assert "this set" in page and "shipped" in page and "hand-tuned" in page
     assert page.index("Verdict: ") < page.index("Every stroke")  # the verdicts first

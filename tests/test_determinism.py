@@ -283,7 +283,7 @@ def test_a_game_under_heavy_cpu_load_replays_bit_for_bit(tmp_path):
             p.join(5)
             if p.is_alive():
                 p.terminate()
-    # The compute rule is wall-clock on purpose; the game replays when it charges nothing.
+    # The compute rule reads the CPU clock; beside busy loops it must still charge nothing.
     assert a.penalties.compute == 0 and b.penalties.compute == 0
     assert loaded == plain
     assert b.score == a.score

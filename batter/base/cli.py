@@ -145,12 +145,22 @@ def launch(prog: str, module: str) -> int:
     from importlib import import_module
 
     def body() -> int:
+        if not hasattr(signal, "pthread_sigmask"):  # no signal masks on this platform
+            return int(import_module(module).main())
         held = {signal.SIGINT, signal.SIGTERM}
         old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
         try:
             program = import_module(module)
         finally:
+            # Both kinds may be pending; unmasked, each would run its handler, the second
+            # inside the first one's handling. Take them here, and stop once.
+            caught = False
+            while signal.sigpending() & held:
+                signal.sigtimedwait(held, 0)
+                caught = True
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        if caught:
+            raise KeyboardInterrupt
         return int(program.main())
 
     return run(prog, body)

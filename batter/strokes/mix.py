@@ -102,7 +102,9 @@ def _doubts(entries: list[LoadedTable]) -> list[str]:
     for e in entries:
         verdict = e.table.provenance.get("verdict")
         if isinstance(verdict, dict) and verdict.get("playable") is False:
-            why = "; ".join(str(p) for p in verdict.get("problems", [])) or "no reason recorded"
+            problems = verdict.get("problems")
+            listed = problems if isinstance(problems, list) else []
+            why = "; ".join(str(p) for p in listed) or "no reason recorded"
             out.append(f"{e.path}: its search judged it NOT good enough to play ({why})")
     return out
 

@@ -185,11 +185,12 @@ class Referee:
         return int(np.count_nonzero(outside)), int(np.count_nonzero(fast))
 
     def compute_time(self, t: float, seconds: float) -> None:
-        """Charge controller compute of ``seconds`` (wall) spent at simulated time ``t``.
+        """Charge controller compute of ``seconds`` (CPU time, see ``Game.step``) spent at
+        simulated time ``t``.
 
-        Wall-clock on purpose, the one rule that is: it penalises thinking for too long in real
-        time, so the same game on a slower or busier machine may be charged where another is
-        not. Every other rule reads the simulation alone."""
+        The one rule that reads a clock: it penalises thinking for too long, so the same game
+        on a slower machine may be charged where another is not. Every other rule reads the
+        simulation alone."""
         window = int(t)
         if window != self._compute_window:
             self._compute_window, self._compute_spent, self._compute_charged = window, 0.0, 0.0

@@ -28,7 +28,13 @@ from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_d
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
 from stroke_search.loop.run_folder import ResumeConflict, RunFolder
-from stroke_search.loop.search import SearchResult, run_search, warm_start_params, write_outputs
+from stroke_search.loop.search import (
+    SearchResult,
+    run_search,
+    warm_start_params,
+    with_verdict,
+    write_outputs,
+)
 from stroke_search.loop.study import open_storage
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
@@ -339,7 +345,7 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     if not quiet:
         for p in written:
             print(f"{label}wrote {p}")
-    return Outcome(result.winner, lines, result.interrupted)
+    return Outcome(with_verdict(result.winner, verdict), lines, result.interrupted)
 
 
 def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Baselines]:

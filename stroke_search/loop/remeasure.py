@@ -38,8 +38,10 @@ def remeasure(
     out = []
     for old, t, r in zip(tables, new, results, strict=True):
         cost = stroke_cost(r, t.target_y if t.target_y is not None else 0.0).as_dict()
+        # The old verdict judged the old measurement; a new one is not judged.
+        kept = {k: v for k, v in old.provenance.items() if k != "verdict"}
         provenance = {
-            **old.provenance,
+            **kept,
             "remeasured": {
                 "rest": [float(v) for v in rest],
                 "seed": seed,

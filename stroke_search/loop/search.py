@@ -34,7 +34,14 @@ from stroke_search.loop.study import distributions, make_sampler, open_storage, 
 from stroke_search.loop.targets import parse_target
 from stroke_search.loop.verdict import Verdict
 
-__all__ = ["SearchConfig", "SearchResult", "parse_target", "run_search", "warm_start_params"]
+__all__ = [
+    "SearchConfig",
+    "SearchResult",
+    "parse_target",
+    "run_search",
+    "warm_start_params",
+    "with_verdict",
+]
 
 
 @dataclass
@@ -376,6 +383,15 @@ def _clean(terms: CostTerms) -> dict[str, float]:
     return {k: v for k, v in terms.as_dict().items() if math.isfinite(v)}
 
 
+def with_verdict(table: StrokeTable, verdict: Verdict | None) -> StrokeTable:
+    """``table`` recording its search's verdict (``provenance.verdict``), so that whoever plays
+    it is told what its search thought of it."""
+    if verdict is None:
+        return table
+    said = {"playable": verdict.playable, "problems": [str(p) for p in verdict.problems]}
+    return dataclasses.replace(table, provenance={**table.provenance, "verdict": said})
+
+
 def write_outputs(
     cfg: SearchConfig, result: SearchResult, verdict: Verdict | None = None
 ) -> list[Path]:
@@ -384,12 +400,7 @@ def write_outputs(
     written = []
     if result.winner is not None:
         p = folder.strokes / f"{result.winner.name}.json"  # a stroke directory of its own
-        winner = result.winner
-        if verdict is not None:
-            # The table says what its search thought of it, so that whoever plays it is told.
-            said = {"playable": verdict.playable, "problems": list(verdict.problems)}
-            winner = dataclasses.replace(winner, provenance={**winner.provenance, "verdict": said})
-        save(winner, p)
+        save(with_verdict(result.winner, verdict), p)
         written.append(p)
         for t in result.top[1:]:
             q = folder.top / f"{t.name}.json"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 import math
+import shlex
 import time
 import warnings
 from collections import Counter
@@ -1061,7 +1062,8 @@ def build_search_report(run_dir: Path) -> Path:
                 winner_html(
                     winner,
                     f"../strokes/{winner.name}.json",
-                    str(folder.strokes / f"{winner.name}.json"),
+                    # Where the search wrote it, as the search was told: from where it ran.
+                    shlex.quote(str(RunFolder(summary.config.out).strokes / f"{winner.name}.json")),
                 )
             )
         names = [n for n, _ in top]

@@ -116,6 +116,32 @@ def test_sigint_during_start_up_is_one_line():
     assert one_line(err) == "batter-play: interrupted"
 
 
+def test_ctrl_c_and_sigterm_both_during_an_import_end_once(tmp_path):
+    """Both signals held while a module loads: one interruption, one line, exit 130."""
+    (tmp_path / "slowstart.py").write_text(
+        "import sys, time\nprint('importing', file=sys.stderr, flush=True)\ntime.sleep(3)\n"
+        "def main():\n    return 0\n"
+    )
+    code = "import sys; from batter.base.cli import launch; sys.exit(launch('prog', 'slowstart'))"
+    p = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(tmp_path)},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert p.stderr is not None
+    assert p.stderr.readline() == "importing\n"
+    p.send_signal(signal.SIGINT)
+    p.send_signal(signal.SIGTERM)
+    t0 = time.time()
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == EXIT_INTERRUPTED
+    assert one_line(err) == "prog: interrupted"
+    assert time.time() - t0 > 1.0  # held until the import was done, not cut into it
+
+
 def _wait_for(cond, timeout=120.0):
     deadline = time.time() + timeout
     while time.time() < deadline:

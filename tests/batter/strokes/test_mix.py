@@ -49,7 +49,7 @@ def test_a_table_its_search_judged_unplayable_plays_with_a_note(tmp_path):
         f"{bad}: its search judged it NOT good enough to play (lands 1.05 m off its target)",
     )
     assert s.notes == s.replaced + s.doubts and len(s.replaced) == 2
-    assert good not in [line.split(":")[0] for line in s.doubts]
+    assert not any(line.startswith(str(good)) for line in s.doubts)
     assert load_set([DEFAULT_DIR]).doubts == ()
 
 
