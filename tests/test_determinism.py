@@ -21,7 +21,9 @@ from batter.world.challenges import CHALLENGES
 from batter.world.game import Game
 from batter.world.levels import get_level
 
-SEEDS = range(8)
+SEEDS = range(4)
+"""Seeds of every challenge played with and without a report: a third of the suite's time at
+eight; the games that once differed are named in ``test_a_play_report_does_not_change_the_game``."""
 
 
 def game(seed, challenge="none", level="hard"):
