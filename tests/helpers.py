@@ -73,3 +73,7 @@ def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
         speed_time=np.zeros(n),
         paths=tuple(np.zeros((0, 3)) for _ in range(n)),
     )
+
+
+TINY_SEARCH = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet"]
+"""``batter-search`` arguments of a search that takes seconds (it rarely finds a good stroke)."""

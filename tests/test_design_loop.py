@@ -8,23 +8,14 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import TINY_SEARCH
 
 from batter.strokes.table import DEFAULT_DIR, load
 from batter.world import tx90l
 from stroke_search.commands.search import main
 
 # Eight trials find nothing playable by chance; started from the shipped strokes they do.
-TINY = [
-    "--trials",
-    "8",
-    "--rollouts",
-    "4",
-    "--batch",
-    "4",
-    "--quiet",
-    "--warm-start",
-    str(DEFAULT_DIR),
-]
+TINY = [*TINY_SEARCH, "--warm-start", str(DEFAULT_DIR)]
 
 
 def search_cmd(*args):

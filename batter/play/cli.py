@@ -362,14 +362,14 @@ def play_replay(a: argparse.Namespace) -> int:
     return 0
 
 
-def play_seeds(a: argparse.Namespace, spec: GameSpec, replaced: tuple[str, ...]) -> int:
+def play_seeds(a: argparse.Namespace, spec: GameSpec, notes: tuple[str, ...]) -> int:
     """``--seeds``: every game of the range on all cores, a row each, then mean and minimum."""
     for flag, value in (("--trace", a.trace), ("--video", a.video), ("--viewer", a.viewer)):
         if value:
             raise BatterError(f"{flag} records one game; use --seed with it, not --seeds")
     seeds = parse_seeds(a.seeds)
     if not a.quiet:
-        for line in replaced:
+        for line in notes:
             print(f"strokes: {line}")
         print(
             f"level {spec.level}, rules {spec.rules}, seeds {seeds.start}:{seeds.stop}, "

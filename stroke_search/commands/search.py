@@ -316,6 +316,9 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
             no_stroke_message(result.study, cfg.target, cfg.target_y, result.unplayable)
         )
     verdict, baselines = judge_winner(cfg, result) if result.winner is not None else (None, None)
+    if result.winner is not None and verdict is not None:
+        # Once, here: the run's table and the set's copy of it are this one.
+        result.winner = with_verdict(result.winner, verdict)
     written = write_outputs(cfg, result, verdict)
     if result.winner is not None:
         draw_fan(
@@ -345,7 +348,7 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     if not quiet:
         for p in written:
             print(f"{label}wrote {p}")
-    return Outcome(with_verdict(result.winner, verdict), lines, result.interrupted)
+    return Outcome(result.winner, lines, result.interrupted)
 
 
 def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Baselines]:

@@ -383,11 +383,9 @@ def _clean(terms: CostTerms) -> dict[str, float]:
     return {k: v for k, v in terms.as_dict().items() if math.isfinite(v)}
 
 
-def with_verdict(table: StrokeTable, verdict: Verdict | None) -> StrokeTable:
+def with_verdict(table: StrokeTable, verdict: Verdict) -> StrokeTable:
     """``table`` recording its search's verdict (``provenance.verdict``), so that whoever plays
     it is told what its search thought of it."""
-    if verdict is None:
-        return table
     said = {"playable": verdict.playable, "problems": [str(p) for p in verdict.problems]}
     return dataclasses.replace(table, provenance={**table.provenance, "verdict": said})
 
@@ -400,7 +398,7 @@ def write_outputs(
     written = []
     if result.winner is not None:
         p = folder.strokes / f"{result.winner.name}.json"  # a stroke directory of its own
-        save(with_verdict(result.winner, verdict), p)
+        save(result.winner, p)
         written.append(p)
         for t in result.top[1:]:
             q = folder.top / f"{t.name}.json"

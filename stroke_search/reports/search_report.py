@@ -845,10 +845,10 @@ def _tables(folder: RunFolder, names: list[str]) -> dict[str, StrokeTable]:
     return out
 
 
-def winner_html(w: StrokeTable, rel: str, path: str | None = None) -> str:
-    """The winner's section; ``rel`` links its table from the report, ``path`` (default
-    ``rel``) is how the commands shown name it: from where the search was run."""
-    cmd = html.escape(path or rel)
+def winner_html(w: StrokeTable, rel: str, path: str) -> str:
+    """The winner's section; ``rel`` links its table from the report, ``path`` is how the
+    commands shown name it: from where the search was run."""
+    cmd = html.escape(path)
     params = w.provenance.get("params", {})
     p = (
         ", ".join(

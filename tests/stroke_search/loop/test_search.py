@@ -6,7 +6,7 @@ import sys
 
 import optuna
 import pytest
-from helpers import run_workers
+from helpers import TINY_SEARCH, run_workers
 
 from batter.strokes.table import DEFAULT_DIR, load, load_dir
 from stroke_search.commands.search import main
@@ -149,21 +149,7 @@ def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, ca
     from stroke_search.loop.candidates import RANGES
 
     monkeypatch.setitem(RANGES, "before", (3.0, 3.5))
-    code = main(
-        [
-            "--target",
-            "left",
-            "--trials",
-            "8",
-            "--rollouts",
-            "4",
-            "--batch",
-            "4",
-            "--out",
-            str(tmp_path / "o"),
-            "--quiet",
-        ]
-    )
+    code = main(["--target", "left", *TINY_SEARCH, "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert "no stroke reaches target left" in err[0] and "8 trials" in err[0]
