@@ -24,6 +24,7 @@ from stroke_search.engine.outcomes import (
     WIDE,
     RolloutResult,
 )
+from stroke_search.engine.rolling import ClosedPaths
 from stroke_search.engine.scenes import ARM_SENSORS
 
 LINES_X = np.array(WORLD_LINES_X)
@@ -37,9 +38,12 @@ PATH_EVERY = 5
 class BallReferee:
     """Accumulates per-rollout events as chunks come back."""
 
-    def __init__(self, b: int, dt: float, swing: np.ndarray) -> None:
+    def __init__(self, b: int, dt: float, swing: np.ndarray, horizon: int) -> None:
         self.dt = dt
         self.swing = swing
+        self.horizon = horizon
+        """The last physics step a rollout may see (its time limit); samples beyond it, which
+        a chunk may carry, count as if the ball had stopped there."""
         self.cross_t = np.full((b, len(LINES_X)), np.nan)
         self.cross_y = np.full((b, len(LINES_X)), np.nan)
         self.speed = np.full(b, np.nan)
@@ -80,17 +84,29 @@ class BallReferee:
     def observe_ball_steps(
         self, rows: np.ndarray, t0: np.ndarray, ball: np.ndarray, vel: np.ndarray
     ) -> None:
-        """Ball samples of a chunk; row k's first sample is physics step t0[k] + 1."""
-        live = ~self.done[rows]
+        """Ball samples of a chunk; row k's first sample is physics step t0[k] + 1.
+
+        A rollout sees its samples up to its time limit and up to its first event (scored,
+        fell off, past the goal, stopped), whichever comes first; what a chunk carries beyond
+        that counts for nothing, so where chunks happen to end does not change a rollout.
+        """
+        live = ~self.done[rows] & (t0 < self.horizon)
         rows, t0, ball, vel = rows[live], t0[live], ball[live], vel[live]
         if not rows.size:
             return
         n = ball.shape[1]
+        times = (t0[:, None] + 1 + np.arange(n)[None, :]) * self.dt
+        last = np.minimum(self.horizon - t0 - 1, n - 1)
+        ends, at = self._first_events(rows, ball, vel, times, last)
+        last = np.where(ends >= 0, np.minimum(last, at), last)
+        take = np.minimum(np.arange(n)[None, :], last[:, None])
+        ball = np.take_along_axis(ball, take[:, :, None], axis=1)
+        vel = np.take_along_axis(vel, take[:, :, None], axis=1)
+        times = np.take_along_axis(times, take, axis=1)
         for k, r in enumerate(rows):
             first = (-int(t0[k])) % PATH_EVERY
-            self.paths[r].append(ball[k, first::PATH_EVERY].copy())
-        times = (t0[:, None] + 1 + np.arange(n)[None, :]) * self.dt
-        x, y, z = ball[:, :, 0], ball[:, :, 1], ball[:, :, 2]
+            self.paths[r].append(ball[k, first : last[k] + 1 : PATH_EVERY].copy())
+        x, y = ball[:, :, 0], ball[:, :, 1]
         prev_x = np.concatenate([self._last_x[rows, None], x[:, :-1]], axis=1)
         prev_y = np.concatenate([self._last_y[rows, None], y[:, :-1]], axis=1)
         prev_t = np.concatenate([self._last_t[rows, None], times[:, :-1]], axis=1)
@@ -112,17 +128,91 @@ class BallReferee:
             y[:, -1],
             times[:, -1],
         )
-        (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
-        inside = np.any((x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1), axis=1)
-        fell = np.any(z < 0, axis=1)
-        past = np.any(x >= GOAL_LINE_X + 0.05, axis=1)
-        touched = np.isfinite(self.contact_t[rows])
-        settled = times[:, -1] > self.swing[rows] * self.dt + 1.0
-        stopped = touched & settled & (np.hypot(vel[:, -1, 0], vel[:, -1, 1]) < STOP_SPEED)
-        ends = np.select([inside, fell, past, stopped], [SCORED, FELL_OFF, WIDE, SHORT], -1)
         for k in np.flatnonzero(ends >= 0).tolist():
-            code = ends[k]
-            self._end(int(rows[k]), int(code))
+            self._end(int(rows[k]), int(ends[k]))
+
+    def _first_events(
+        self,
+        rows: np.ndarray,
+        ball: np.ndarray,
+        vel: np.ndarray,
+        times: np.ndarray,
+        last: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per row of a chunk: the code of its first event among samples 0..last (or -1), and
+        the sample it happens at."""
+        n = ball.shape[1]
+        seen = np.arange(n)[None, :] <= last[:, None]
+        x, y, z = ball[:, :, 0], ball[:, :, 1], ball[:, :, 2]
+        (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
+        inside = (x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1) & seen
+        fell = (z < 0) & seen
+        past = (x >= GOAL_LINE_X + 0.05) & seen
+        idx = np.arange(len(rows))
+        v_end = vel[idx, last]
+        touched = np.isfinite(self.contact_t[rows])
+        settled = times[idx, last] > self.swing[rows] * self.dt + 1.0
+        stopped = touched & settled & (np.hypot(v_end[:, 0], v_end[:, 1]) < STOP_SPEED)
+        never = n + 1
+        first = np.stack(
+            [np.where(e.any(axis=1), np.argmax(e, axis=1), never) for e in (inside, fell, past)]
+            + [np.where(stopped, last, never)]
+        )
+        codes = np.array([SCORED, FELL_OFF, WIDE, SHORT])
+        at = first.min(axis=0)
+        return np.where(at < never, codes[np.argmin(first, axis=0)], -1), at
+
+    def finish_rolling(
+        self,
+        rows: np.ndarray,
+        step: np.ndarray,
+        state: np.ndarray,
+        acceleration: np.ndarray,
+        margin: float,
+    ) -> np.ndarray:
+        """End the rows whose balls roll (``rolling``) from their path in closed form.
+
+        ``step`` is each row's physics step at ``state`` (time, qpos, qvel of the ball-only
+        model); ``acceleration`` its horizontal acceleration from then on (m/s^2). A row ends
+        as a simulation would, at the goal (scored or wide) or at its time limit (short),
+        with the crossings and path samples it passes on the way. Rows whose closed path could
+        touch a post, leave the floor, turn back or stop are left to simulate. Returns which
+        rows ended.
+        """
+        live = ~self.done[rows]
+        rows, step, state, acceleration = rows[live], step[live], state[live], acceleration[live]
+        path = ClosedPaths(state[:, 1:4], state[:, 8:10], acceleration)
+        left = (self.horizon - step) * self.dt
+        at_line, at_end = path.reach(GOAL_LINE_X), path.reach(GOAL_LINE_X + 0.05)
+        y_line = path.xy(np.where(np.isfinite(at_line), at_line, 0.0))[:, 1]
+        (_, _), (y0, y1), (_, _) = SCORING_BOX
+        scored = (at_line <= left) & (y0 < y_line) & (y_line < y1)
+        until = np.where(scored, at_line, np.minimum(at_end, left))
+        ok = path.clear(until, margin) & (path.min_speed(until) >= 2 * STOP_SPEED)
+        t0 = step * self.dt
+        for li, lx in enumerate(LINES_X):
+            tau = path.reach(float(lx))
+            new = ok & (tau <= until) & np.isnan(self.cross_t[rows, li])
+            if not new.any():
+                continue
+            r = rows[new]
+            self.cross_t[r, li] = t0[new] + tau[new]
+            tau = np.where(new, tau, 0.0)
+            self.cross_y[r, li] = path.xy(tau)[new, 1]
+            if li == 0:
+                self.speed[r] = path.speed(tau)[new]
+        codes = np.where(scored, SCORED, np.where(at_end <= left, WIDE, SHORT))
+        for k in np.flatnonzero(ok).tolist():
+            r = int(rows[k])
+            n = int(np.ceil(until[k] / self.dt - 1e-9))
+            steps = int(step[k]) + 1 + np.arange(n)
+            tau = (steps[steps % PATH_EVERY == 0] - int(step[k])) * self.dt
+            xy = path.p0[k, :2] + path.v0[k] * tau[:, None] + 0.5 * path.a[k] * tau[:, None] ** 2
+            self.paths[r].append(np.column_stack([xy, np.full(len(xy), path.p0[k, 2])]))
+            self._end(r, int(codes[k]))
+        ended = np.zeros(len(live), dtype=bool)
+        ended[np.flatnonzero(live)[ok]] = True
+        return ended
 
     def diverge(self, rows: np.ndarray, bad: np.ndarray) -> None:
         """End the rows of a chunk whose simulation diverged."""

@@ -10,6 +10,10 @@ Two phases keep it fast without changing the physics that matters:
    for good, or the ball falls, or the time is up.
 2. From then on only the ball can move the ball, so a ball-only model with the same contact
    parameters and gravity carries it on until it passes the goal line, stops or falls off.
+   As soon as it rolls on flat floor without rolling resistance, the rest of its path is
+   known in closed form (``rolling``), and the referee writes it at once: on the default
+   search that leaves about a tenth of the ball-only steps, with the same outcomes and
+   crossings within a tenth of a millimetre (tests).
 
 Both phases run in chunks through ``mujoco.rollout``, one MjData per thread, dropping the
 rollouts that have finished.
@@ -40,6 +44,7 @@ from batter.world.model import (
     SceneIndex,
     n_substeps,
 )
+from stroke_search.engine import rolling
 from stroke_search.engine.ball_referee import BallReferee
 from stroke_search.engine.noise import NoisePreset, Perturbation, apply, draw
 from stroke_search.engine.outcomes import RolloutResult
@@ -74,7 +79,11 @@ class RolloutEngine:
         chunk_steps: int = 50,
         rest: np.ndarray = tx90l.READY,
         ground: bool = False,
+        close_rolling: bool = True,
     ) -> None:
+        self.close_rolling = close_rolling
+        """Whether a rolling ball's path is closed in closed form (``rolling``) rather than
+        simulated to its end."""
         self.rest = np.array(rest, dtype=float)
         """The arm's pose at the decision: every program must start here (rad)."""
         self.contacts = contacts or ContactParams()
@@ -167,12 +176,12 @@ class RolloutEngine:
                 ctrl[row] = padded - p.encoder_offset
                 state0[row, qa : qa + 2] += p.ball_offset
                 state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
-        tracker = BallReferee(b, self.model.opt.timestep, np.repeat(start, n_r))
+        tracker = BallReferee(b, self.model.opt.timestep, np.repeat(start, n_r), horizon)
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
         self._phase_one(models, ctrl, state0, tracker, n_r, np.repeat(start, n_r), horizon)
-        self._phase_two(ball_models, tracker, n_r)
+        self._phase_two(ball_models, tracker, n_r, [_closable(p) for p in perturbations])
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
 
     def _models_for(
@@ -284,11 +293,22 @@ class RolloutEngine:
             t0 += n
         tr.finish_timeouts(active)
 
-    def _phase_two(self, models: list[mujoco.MjModel], tr: BallReferee, n_r: int) -> None:
+    def _phase_two(
+        self,
+        models: list[mujoco.MjModel],
+        tr: BallReferee,
+        n_r: int,
+        closable: list[float | None],
+    ) -> None:
+        """The ball alone, from its handoff to its end. ``closable[j]`` is perturbation j's
+        ball contact margin (m) if a rolling ball's path may be closed in it (``rolling``),
+        else None."""
         active = np.flatnonzero(tr.handed & ~tr.done)
         if not active.size:
             return
         bm = self.ball_model
+        body = bm.body("ball").id
+        mass, inertia = float(bm.body_mass[body]), float(bm.body_inertia[body][0])
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         state = np.zeros((len(active), mujoco.mj_stateSize(bm, spec)))
         state[:, 0] = tr.hand_t[active]
@@ -297,7 +317,9 @@ class RolloutEngine:
         horizon = round(HORIZON / bm.opt.timestep)
         t_step = tr.hand_step[active].copy()
         nu = max(bm.nu, 0)
-        chunk = 3 * self.chunk
+        # A first chunk just long enough to see whether a ball rolls; the same chunks whether
+        # or not paths are closed, so that a rollout left to simulate steps the same either way.
+        chunk = rolling.WINDOW
         while active.size:
             out, _ = mujoco.rollout.rollout(
                 [models[k % n_r] for k in active],
@@ -311,10 +333,48 @@ class RolloutEngine:
             tr.diverge(active, _diverged(state, out, bm.opt.timestep))
             tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
             t_step = t_step + chunk
+            if self.close_rolling:
+                self._close(models, tr, n_r, closable, active, t_step, out, (mass, inertia))
+            chunk = self.chunk
             over = t_step >= horizon
             tr.finish_timeouts(active[over & ~tr.done[active]])
             keep = ~tr.done[active] & ~over
             active, state, t_step = active[keep], out[keep, -1], t_step[keep]
+
+    def _close(
+        self,
+        models: list[mujoco.MjModel],
+        tr: BallReferee,
+        n_r: int,
+        closable: list[float | None],
+        active: np.ndarray,
+        t_step: np.ndarray,
+        out: np.ndarray,
+        ball: tuple[float, float],
+    ) -> None:
+        """End the rows of a ball-only chunk whose balls roll, in closed form."""
+        margin = np.array([closable[k % n_r] for k in active], dtype=float)
+        live = np.flatnonzero(~tr.done[active] & np.isfinite(margin))
+        if not live.size:
+            return
+        gravity = np.array([models[k % n_r].opt.gravity for k in active[live]])
+        found = rolling.rolls(out[live, :, 1:14], gravity, *ball, margin[live])
+        rows = live[found.rows]
+        for m in np.unique(margin[rows]):
+            same = margin[rows] == m
+            tr.finish_rolling(
+                active[rows[same]],
+                t_step[rows[same]],
+                out[rows[same], -1],
+                found.acceleration[same],
+                float(m),
+            )
+
+
+def _closable(p: Perturbation) -> float | None:
+    """The ball's contact margin (m) if a rolling ball's path can be closed under ``p``: flat
+    ground and no rolling resistance; else None."""
+    return p.contacts.ball_margin if p.terrain.flat and p.contacts.rolling == 0 else None
 
 
 def _diverged(state0: np.ndarray, out: np.ndarray, dt: float) -> np.ndarray:
