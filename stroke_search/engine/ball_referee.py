@@ -10,6 +10,7 @@ from batter.world import tx90l
 from batter.world.levels import FINAL_SPEED_SLACK
 from batter.world.model import (
     BALL_RADIUS,
+    FLOOR_HALF,
     GOAL_LINE_X,
     SCORING_BOX,
 )
@@ -146,7 +147,10 @@ class BallReferee:
         x, y, z = ball[:, :, 0], ball[:, :, 1], ball[:, :, 2]
         (x0, x1), (y0, y1), (z0, z1) = SCORING_BOX
         inside = (x > x0) & (x < x1) & (y > y0) & (y < y1) & (z > z0) & (z < z1) & seen
-        fell = (z < 0) & seen
+        # A centre beyond the floor's edge has nothing under it: the ball falls. (The arm's
+        # part of a rollout has a floor without edges, ``scenes.arm_model``.)
+        off = (np.abs(x) > FLOOR_HALF[0]) | (np.abs(y) > FLOOR_HALF[1])
+        fell = ((z < 0) | off) & seen
         past = (x >= GOAL_LINE_X + 0.05) & seen
         idx = np.arange(len(rows))
         v_end = vel[idx, last]

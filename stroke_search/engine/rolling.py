@@ -77,7 +77,7 @@ def rolls(
     z = w[:, :, 2]
     dist = z - BALL_RADIUS
     touching = (dist < np.reshape(margin, (-1, 1)) + HOP).all(axis=1) & (dist > 0).all(axis=1)
-    omega = _rotate(w[:, :, 3:7], w[:, :, 10:13])
+    omega = to_world(w[:, :, 3:7], w[:, :, 10:13])
     rho = BALL_RADIUS + 0.5 * dist
     slip_x = w[:, :, 7] - rho * omega[:, :, 1]
     slip_y = w[:, :, 8] + rho * omega[:, :, 0]
@@ -89,7 +89,7 @@ def rolls(
     return Rolling(rows, gravity[rows, :2] * factor[:, None])
 
 
-def _rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+def to_world(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Vectors ``v`` (..., 3) in the frames of unit quaternions ``quat`` (..., 4; w, x, y, z),
     expressed in the world frame."""
     w = quat[..., :1]

@@ -44,7 +44,7 @@ from batter.world.model import (
     SceneIndex,
     n_substeps,
 )
-from stroke_search.engine import rolling
+from stroke_search.engine import arm_reach, rolling
 from stroke_search.engine.ball_referee import BallReferee
 from stroke_search.engine.noise import NoisePreset, Perturbation, apply, draw
 from stroke_search.engine.outcomes import RolloutResult
@@ -80,8 +80,12 @@ class RolloutEngine:
         rest: np.ndarray = tx90l.READY,
         ground: bool = False,
         close_rolling: bool = True,
+        program_reach: bool = True,
     ) -> None:
         self.close_rolling = close_rolling
+        self.program_reach = program_reach
+        """Whether the ball leaves the arm's part of a rollout once it is out of the reach of
+        the rest of its program (``arm_reach``), not only out of the whole arm's."""
         """Whether a rolling ball's path is closed in closed form (``rolling``) rather than
         simulated to its end."""
         self.rest = np.array(rest, dtype=float)
@@ -91,6 +95,7 @@ class RolloutEngine:
         """Whether rollouts may carry uneven ground (bump geoms, tilt switching)."""
         self.model = arm_model(self.contacts, physics_dt, ground)
         self.index = SceneIndex(self.model)
+        self._arm_geoms = arm_reach.arm_geoms(self.model)
         self.ball_model = ball_only_model(self.contacts, physics_dt, ground)
         self.n_substeps = n_substeps(physics_dt)
         self.threads = threads or os.cpu_count() or 1
@@ -180,7 +185,20 @@ class RolloutEngine:
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
-        self._phase_one(models, ctrl, state0, tracker, n_r, np.repeat(start, n_r), horizon)
+        reach = [
+            arm_reach.setpoint_reach(self.model, prog, sub, horizon, SHOULDER) for prog in programs
+        ]
+        self._phase_one(
+            models,
+            ctrl,
+            state0,
+            tracker,
+            n_r,
+            np.repeat(start, n_r),
+            horizon,
+            (np.array([r[0] for r in reach]), np.array([r[1] for r in reach])),
+            np.array([p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]),
+        )
         self._phase_two(ball_models, tracker, n_r, [_closable(p) for p in perturbations])
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
 
@@ -251,8 +269,19 @@ class RolloutEngine:
         n_r: int,
         start: np.ndarray,
         horizon: int,
+        reach: tuple[np.ndarray, np.ndarray],
+        margins: np.ndarray,
     ) -> None:
+        """The arm and the ball together, until the arm can no longer touch the ball.
+
+        ``reach`` is each program's setpoints' reach per step and the most they will reach
+        from then on (``arm_reach``), each (programs, horizon); ``margins`` each
+        perturbation's two contact margins (m)."""
         m = self.model
+        now_reach, future_reach = reach
+        rbound = m.geom_rbound[self._arm_geoms]
+        gap = np.zeros(len(state0))
+        """Per row, the largest gap seen between its arm's reach and its setpoints' (m)."""
         nq = m.nq
         qa = 1 + self.index.ball_qpos
         va = 1 + nq + self.index.ball_qvel
@@ -280,9 +309,27 @@ class RolloutEngine:
             tr.observe_arm(active, steps0, q, qd, sens)
             tr.observe_ball_steps(active, steps0, ball, vel)
             # Out of the arm's reach the ball can only be moved by the ball-only world.
-            reach = np.linalg.norm(ball[:, -1] - SHOULDER, axis=-1) > REACH + BALL_RADIUS
+            prog = active // n_r
+            at = np.minimum(steps0[:, None] + 1 + np.arange(n)[None, :], horizon - 1)
+            arm = arm_reach.reach_of(
+                sens[:, :, len(ARM_SENSORS) :].reshape(len(active), n, -1, 3), rbound, SHOULDER
+            )
+            gap[active] = np.maximum(
+                gap[active], np.abs(arm - now_reach[prog[:, None], at]).max(axis=1)
+            )
+            end = out[:, -1]
+            beyond = np.linalg.norm(ball[:, -1] - SHOULDER, axis=-1) > REACH + BALL_RADIUS
+            beyond |= self.program_reach & arm_reach.out_of_reach(
+                np.concatenate([end[:, qa : qa + 7], end[:, va : va + 6]], axis=1),
+                future_reach[prog, at[:, -1]],
+                gap[active],
+                SHOULDER,
+                margins[active % n_r],
+            )
+            if self.ground:  # the ball-only model's gravity is the slope's: off the pad only
+                beyond &= ~ground.on_pad(ball[:, -1, :2])
             late = steps0 + n >= horizon
-            leave = reach | tr.done[active] | late
+            leave = beyond | tr.done[active] | late
             hand = leave & ~tr.done[active] & ~late
             tr.handoff(active[hand], out[hand, -1], qa, va)
             tr.finish_timeouts(active[late & ~tr.done[active]])

@@ -31,7 +31,10 @@ REACH = 1.6
 """No point of the arm or paddle is farther than this from SHOULDER (m). The paddle's far
 corners reach 1.50 m at most (tests sample the joint space); the rest covers the links' radii."""
 ARM_SENSORS = ("ball_robot", "robot_floor")
-"""The contact sensors the arm's part of a rollout keeps, in sensordata order."""
+"""The contact sensors the arm's part of a rollout keeps, in sensordata order, one value each."""
+ARM_GEOMS = ("link1", "link2", "link3", "link4", "link5", "bat")
+"""The arm's geoms: after the contact sensors, sensordata holds each one's centre (m), in this
+order, so that a rollout knows how far its arm reaches (``arm_reach``)."""
 
 
 def setpoints_to_ctrl(setpoints: list[Setpoint], n_substeps: int, index: SceneIndex) -> np.ndarray:
@@ -46,8 +49,10 @@ def arm_model(contacts: ContactParams, physics_dt: float, bumps: bool = False) -
     """The scene for the arm's part of a rollout: arm, ball and floor only.
 
     While the ball is within the arm's reach (1.6 m of the shoulder, so x < 0.7 m) neither goal
-    nor goalies can touch it, so they, their pairs and their sensors go. What remains steps
-    bit for bit as in the whole scene (a test), about a tenth faster.
+    nor goalies can touch it, so they, their pairs and their sensors go, and the floor block is
+    its top face. What remains steps as the whole scene does, to rounding (a test), about a
+    third faster. Its sensors are the
+    contact sensors ``ARM_SENSORS`` and the centres of ``ARM_GEOMS``.
     """
     spec = scene_spec()
     keep_pairs = {"ball_floor", "ball_bat", *(f"ball_link{i}" for i in range(1, 6))}
@@ -61,6 +66,19 @@ def arm_model(contacts: ContactParams, physics_dt: float, bumps: bool = False) -
         spec.delete(spec.body(f"goalie{i}"))
     for g in ("post_left", "post_right", "crossbar"):
         spec.delete(spec.geom(g))
+    # The floor block's top as a plane: a fifth less work a step than box-box and capsule-box
+    # collisions, and the same contacts within its edges (to 1e-9 m over a stroke, a test).
+    # A ball whose centre passes an edge counts as fallen off (``ball_referee``).
+    floor = spec.geom("floor")
+    floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+    floor.pos = (0.0, 0.0, 0.0)
+    for g in ARM_GEOMS:
+        spec.add_sensor(
+            name=f"at_{g}",
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=g,
+        )
     if bumps:
         ground.add_bumps(spec)
     return compile_spec(spec, contacts, physics_dt)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import random_strokes
 
 from batter.world.contacts import ContactParams
 from batter.world.model import BALL_RADIUS
@@ -9,28 +10,10 @@ from stroke_search.engine import rolling
 from stroke_search.engine.measure import programs
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.rollout import HORIZON, RolloutEngine
-from stroke_search.loop.candidates import FRAMES_RANGE, RANGES, CandidateBuilder, StrokeParams
 
 POSITION_TOLERANCE = 2.0 / 7.0 * rolling.SLIP_TOLERANCE * HORIZON + 1e-4
 """What a slip within tolerance can move a ball by (m), the module's bound, plus the 0.1 mm
 by which the simulated crossings' linear interpolation between 2 ms steps may differ."""
-
-
-def candidates(n: int, seed: int) -> list:
-    """``n`` feasible strokes drawn at random from the search's whole parameter space: good,
-    bad, slow, wide and bouncing ones alike."""
-    b = CandidateBuilder()
-    rng = np.random.default_rng(seed)
-    out: list = []
-    while len(out) < n:
-        p = StrokeParams(
-            **{k: float(rng.uniform(*v)) for k, v in RANGES.items()},
-            frames=int(rng.integers(*FRAMES_RANGE)),
-        )
-        c = b.build(p, f"random{len(out)}")
-        if c.spec is not None:
-            out.append(c.spec)
-    return out
 
 
 def both(specs, preset: str, seed: int, ground: bool = False, **engine):
@@ -45,7 +28,7 @@ def both(specs, preset: str, seed: int, ground: bool = False, **engine):
 
 @pytest.mark.parametrize(("preset", "seed"), [("default", 11), ("high", 12)])
 def test_closed_paths_end_every_rollout_as_simulation_does(preset, seed):
-    specs = candidates(16, seed)
+    specs = random_strokes(16, seed)
     (sim_eng, sim), (closed_eng, closed) = both(specs, preset, seed)
     for a, b in zip(sim, closed, strict=True):
         assert np.array_equal(a.outcome, b.outcome)
@@ -63,7 +46,7 @@ def test_closed_paths_end_every_rollout_as_simulation_does(preset, seed):
 
 
 def test_uneven_ground_and_rolling_resistance_are_simulated_to_the_end():
-    specs = candidates(4, 13)
+    specs = random_strokes(4, 13)
     (a, ra), (b, rb) = both(specs, "ground", 13, ground=True)
     assert a.ball_steps == b.ball_steps > 0
     for x, y in zip(ra, rb, strict=True):

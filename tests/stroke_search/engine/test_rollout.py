@@ -102,7 +102,8 @@ def test_every_shipped_stroke_hits_and_scores_in_the_nominal_world():
 
 
 def test_arm_model_steps_like_the_whole_scene():
-    """The search's stripped arm model is the whole scene, bit for bit, near the robot."""
+    """The search's stripped arm model is the whole scene near the robot, to rounding: its
+    floor is a plane, whose contacts inside the block's edges are the block top's."""
     import mujoco
     import mujoco.rollout
 
@@ -117,4 +118,5 @@ def test_arm_model_steps_like_the_whole_scene():
         full.body_pos[full.body(f"goalie{i}").id] = (0.0, 10.0 * i, -20.0)
     a, _ = mujoco.rollout.rollout(eng.model, [mujoco.MjData(eng.model)], eng.snapshot[None], ctrl)
     b, _ = mujoco.rollout.rollout(full, [mujoco.MjData(full)], eng.snapshot[None], ctrl)
-    assert np.array_equal(a, b)
+    # Rounding differences, grown over 600 steps of a hit (1e-12 m a step would be 1e-9).
+    assert np.abs(a - b).max() < 1e-8

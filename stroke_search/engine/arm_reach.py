@@ -1,0 +1,104 @@
+"""How far the arm will still reach: when a ball is out of it for good.
+
+A rollout simulates the arm only as long as the arm could still touch the ball. ``REACH`` bounds
+every pose the arm can take; a stroke's program takes only a few of them. From the moment the
+ball leaves the bat, the arm follows the rest of its program (the follow-through, then the way
+back to rest), and that part of the program reaches far less: about 1.15 to 1.3 m from the
+shoulder, against 1.6 m for the arm as a whole. A ball outside that, and moving away, cannot be
+touched again, so the ball-only model may carry it on from there.
+
+The bound is taken on the setpoints, by forward kinematics, and widened by what the arm can
+differ from them:
+
+* ``ALLOWANCE``, a fixed widening: on random strokes of the search's space the simulated arm's
+  future reach exceeded its setpoints' by at most 2.2 cm, servo lag and all (docs);
+* twice the largest gap between this rollout's own arm and its setpoints seen so far, which
+  covers what the rollout's own perturbation does (encoder offsets, gains, a fitted servo).
+
+"Moving away" is asked of the ball's speed away from the shoulder: more than the change a slip
+left in it could still make (friction turns at most 2/7 of the slip into a change of speed),
+with ``AWAY_SPEED`` to spare. A ball moving away on a straight path only gets farther.
+
+Every point of a geom lies within its bounding radius (MuJoCo's ``geom_rbound``) of its
+centre, so the arm's reach at an instant is the largest centre distance plus that radius.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from batter.world import tx90l
+from batter.world.interface import Setpoint
+from batter.world.model import BALL_RADIUS, SceneIndex
+from stroke_search.engine.rolling import to_world
+from stroke_search.engine.scenes import ARM_GEOMS
+
+ALLOWANCE = 0.10
+"""Fixed widening of the setpoints' reach for the simulated arm's (m)."""
+AWAY_SPEED = 0.10
+"""Least speed away from the shoulder, beyond what a slip could undo (m/s)."""
+
+
+def arm_geoms(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of ``ARM_GEOMS``, in that order; they must be all of the robot's geoms."""
+    ids = np.array([model.geom(g).id for g in ARM_GEOMS])
+    robot = np.flatnonzero(SceneIndex(model).geom_role == 1)
+    if sorted(ids.tolist()) != robot.tolist():
+        raise ValueError("ARM_GEOMS must name every geom of the robot")
+    return ids
+
+
+def reach_of(positions: np.ndarray, rbound: np.ndarray, shoulder: np.ndarray) -> np.ndarray:
+    """The arm's reach (m), (...,), from its geoms' centres (..., n_geoms, 3)."""
+    return (np.linalg.norm(positions - shoulder, axis=-1) + rbound).max(axis=-1)
+
+
+def setpoint_reach(
+    model: mujoco.MjModel,
+    program: list[Setpoint],
+    n_substeps: int,
+    horizon: int,
+    shoulder: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per physics step up to ``horizon``: the program's setpoints' reach then, and the most
+    it will reach from then on (m), each (horizon,). The last setpoint holds after the end."""
+    d = mujoco.MjData(model)
+    geoms = arm_geoms(model)
+    rbound = model.geom_rbound[geoms]
+    at = np.empty((len(program), len(geoms), 3))
+    for k, s in enumerate(program):
+        d.qpos[: tx90l.N_JOINTS] = s.q
+        mujoco.mj_kinematics(model, d)
+        at[k] = d.geom_xpos[geoms]
+    now = reach_of(at, rbound, shoulder)
+    steps = np.repeat(now, n_substeps)[:horizon]
+    if len(steps) < horizon:
+        steps = np.concatenate([steps, np.full(horizon - len(steps), now[-1])])
+    future = np.maximum.accumulate(steps[::-1])[::-1]
+    return steps, future
+
+
+def out_of_reach(
+    ball: np.ndarray,
+    future_reach: np.ndarray,
+    gap: np.ndarray,
+    shoulder: np.ndarray,
+    margin: float,
+) -> np.ndarray:
+    """Which balls the arm can no longer touch.
+
+    ``ball`` is (rows, 13): the ball's free-joint qpos and qvel (angular velocity in its own
+    frame); ``future_reach`` each row's program's reach from now on (m); ``gap`` the largest
+    gap seen between each row's arm and its setpoints (m); ``margin`` the two contact margins
+    (m).
+    """
+    rel = ball[:, :3] - shoulder
+    dist = np.linalg.norm(rel, axis=1)
+    flat = np.maximum(np.linalg.norm(rel[:, :2], axis=1), 1e-9)
+    away = (rel[:, :2] * ball[:, 7:9]).sum(axis=1) / flat
+    omega = to_world(ball[:, 3:7], ball[:, 10:13])
+    lever = ball[:, 2]  # its height: the contact point is at the floor
+    slip = np.hypot(ball[:, 7] - lever * omega[:, 1], ball[:, 8] + lever * omega[:, 0])
+    far = dist > future_reach + ALLOWANCE + 2.0 * gap + BALL_RADIUS + margin
+    return far & (away > 2.0 / 7.0 * slip + AWAY_SPEED)
