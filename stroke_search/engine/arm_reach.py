@@ -84,14 +84,14 @@ def out_of_reach(
     future_reach: np.ndarray,
     gap: np.ndarray,
     shoulder: np.ndarray,
-    margin: float,
+    margin: np.ndarray | float,
 ) -> np.ndarray:
     """Which balls the arm can no longer touch.
 
     ``ball`` is (rows, 13): the ball's free-joint qpos and qvel (angular velocity in its own
     frame); ``future_reach`` each row's program's reach from now on (m); ``gap`` the largest
     gap seen between each row's arm and its setpoints (m); ``margin`` the two contact margins
-    (m).
+    (m), one or per row.
     """
     rel = ball[:, :3] - shoulder
     dist = np.linalg.norm(rel, axis=1)
