@@ -1,6 +1,6 @@
 """Performance figures, one ``name: value unit`` line each.
 
-    python benchmarks/run.py [--only world,robot,rollout,ik,report,search,challenges,pruning]
+    python benchmarks/run.py [--only world,robot,rollout,engine,ik,report,search,challenges,pruning]
 
 Machines here are shared and noisy, so every rate comes with a baseline measured in the same
 run: raw ``mj_step`` throughput of the same model.
@@ -179,9 +179,48 @@ def _search(
         return r.seconds, best, winner, r.stats["physics_steps"]
 
 
+def bench_engine() -> None:
+    """The rollout engine's shortcuts (a rolling ball's path in closed form, the ball leaving
+    the arm's part once its program cannot reach it) against simulating every rollout to its
+    end, on one batch: 24 random strokes of the search's space, 32 rollouts each."""
+    from stroke_search.engine.measure import programs
+    from stroke_search.engine.noise import get_preset
+    from stroke_search.engine.rollout import RolloutEngine
+    from stroke_search.loop.candidates import random_strokes
+
+    specs = random_strokes(24, 0)
+    figures = {}
+    for shortcuts in (False, True):
+        eng = RolloutEngine(
+            rest=specs[0].waypoints["postrecovery"],
+            close_rolling=shortcuts,
+            program_reach=shortcuts,
+        )
+        perts = eng.perturbations(32, get_preset("default"), 0)
+
+        def batch(e: RolloutEngine = eng, p: list = perts) -> float:
+            t = time.perf_counter()
+            e.run(programs(specs), p, [s.swing_start for s in specs])
+            return 1.0 / (time.perf_counter() - t)
+
+        rate = best_of(3, batch)
+        figures[shortcuts] = (1.0 / rate, eng.steps / 3, eng.ball_steps / 3)
+    (t0, s0, b0), (t1, s1, b1) = figures[False], figures[True]
+    emit("engine_batch_simulated_to_the_end", t0, "s")
+    emit("engine_batch_steps_simulated_to_the_end", s0, "steps")
+    emit("engine_batch_ball_only_steps_simulated_to_the_end", b0, "steps")
+    emit("engine_batch", t1, "s")
+    emit("engine_batch_steps", s1, "steps")
+    emit("engine_batch_ball_only_steps", b1, "steps")
+    emit("engine_batch_vs_simulated_to_the_end", t1 / t0, "ratio")
+    emit("engine_batch_steps_vs_simulated_to_the_end", s1 / s0, "ratio")
+
+
 def bench_search() -> None:
-    seconds = _search(500, 32)[0]
+    emit("mj_step_rate", mj_step_rate(), "steps/s")
+    seconds, _, _, steps = _search(500, 32)
     emit("search_left_500x32", seconds, "s")
+    emit("search_left_500x32_steps_per_trial", steps / 500, "steps")
     for trials in (100, 200):
         emit(f"search_left_{trials}x32", _search(trials, 32)[0], "s")
     for rollouts in (8, 16):
@@ -268,6 +307,7 @@ BENCHES: dict[str, Callable[[], None]] = {
     "world": bench_world,
     "robot": bench_robot,
     "rollout": bench_rollout,
+    "engine": bench_engine,
     "ik": bench_ik,
     "report": bench_report,
     "search": bench_search,

@@ -77,27 +77,3 @@ def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
 
 TINY_SEARCH = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet"]
 """``batter-search`` arguments of a search that takes seconds (it rarely finds a good stroke)."""
-
-
-def random_strokes(n: int, seed: int) -> list:
-    """``n`` feasible strokes drawn at random from the search's whole parameter space: good,
-    bad, slow, wide and bouncing ones alike."""
-    from stroke_search.loop.candidates import (
-        FRAMES_RANGE,
-        RANGES,
-        CandidateBuilder,
-        StrokeParams,
-    )
-
-    b = CandidateBuilder()
-    rng = np.random.default_rng(seed)
-    out: list = []
-    while len(out) < n:
-        p = StrokeParams(
-            **{k: float(rng.uniform(*v)) for k, v in RANGES.items()},
-            frames=int(rng.integers(*FRAMES_RANGE)),
-        )
-        c = b.build(p, f"random{len(out)}")
-        if c.spec is not None:
-            out.append(c.spec)
-    return out

@@ -33,18 +33,20 @@ LINES_X = np.array(WORLD_LINES_X)
 STOP_SPEED = 0.05
 """A ball slower than this after contact has stopped (m/s)."""
 PATH_EVERY = 5
-"""Keep one ball position in this many physics steps for plots."""
+"""Keep one ball position in this many physics steps, at steps 1, 6, 11, ... from the start,
+with none missing from the swing to the end: plots and calibrations time them by their index
+(``world_paths.path_times``)."""
 
 
 class BallReferee:
     """Accumulates per-rollout events as chunks come back."""
 
-    def __init__(self, b: int, dt: float, swing: np.ndarray, horizon: int) -> None:
+    def __init__(self, b: int, dt: float, swing: np.ndarray, horizon: np.ndarray) -> None:
         self.dt = dt
         self.swing = swing
-        self.horizon = horizon
-        """The last physics step a rollout may see (its time limit); samples beyond it, which
-        a chunk may carry, count as if the ball had stopped there."""
+        self.horizon = np.asarray(horizon)
+        """Per rollout, the last physics step it may see (its time limit); samples beyond it,
+        which a chunk may carry, count for nothing."""
         self.cross_t = np.full((b, len(LINES_X)), np.nan)
         self.cross_y = np.full((b, len(LINES_X)), np.nan)
         self.speed = np.full(b, np.nan)
@@ -91,13 +93,13 @@ class BallReferee:
         fell off, past the goal, stopped), whichever comes first; what a chunk carries beyond
         that counts for nothing, so where chunks happen to end does not change a rollout.
         """
-        live = ~self.done[rows] & (t0 < self.horizon)
+        live = ~self.done[rows] & (t0 < self.horizon[rows])
         rows, t0, ball, vel = rows[live], t0[live], ball[live], vel[live]
         if not rows.size:
             return
         n = ball.shape[1]
         times = (t0[:, None] + 1 + np.arange(n)[None, :]) * self.dt
-        last = np.minimum(self.horizon - t0 - 1, n - 1)
+        last = np.minimum(self.horizon[rows] - t0 - 1, n - 1)
         ends, at = self._first_events(rows, ball, vel, times, last)
         last = np.where(ends >= 0, np.minimum(last, at), last)
         take = np.minimum(np.arange(n)[None, :], last[:, None])
@@ -186,7 +188,7 @@ class BallReferee:
         live = ~self.done[rows]
         rows, step, state, acceleration = rows[live], step[live], state[live], acceleration[live]
         path = ClosedPaths(state[:, 1:4], state[:, 8:10], acceleration)
-        left = (self.horizon - step) * self.dt
+        left = (self.horizon[rows] - step) * self.dt
         at_line, at_end = path.reach(GOAL_LINE_X), path.reach(GOAL_LINE_X + 0.05)
         y_line = path.xy(np.where(np.isfinite(at_line), at_line, 0.0))[:, 1]
         (_, _), (y0, y1), (_, _) = SCORING_BOX
@@ -210,7 +212,8 @@ class BallReferee:
             r = int(rows[k])
             n = int(np.ceil(until[k] / self.dt - 1e-9))
             steps = int(step[k]) + 1 + np.arange(n)
-            tau = (steps[steps % PATH_EVERY == 0] - int(step[k])) * self.dt
+            # Samples are kept at the steps the simulated ones are (see observe_ball_steps).
+            tau = (steps[(steps - 1) % PATH_EVERY == 0] - int(step[k])) * self.dt
             xy = path.p0[k, :2] + path.v0[k] * tau[:, None] + 0.5 * path.a[k] * tau[:, None] ** 2
             self.paths[r].append(np.column_stack([xy, np.full(len(xy), path.p0[k, 2])]))
             self._end(r, int(codes[k]))

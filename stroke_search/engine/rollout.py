@@ -59,8 +59,8 @@ from stroke_search.engine.scenes import (
 )
 
 HORIZON = 4.0
-"""Longest rollout from the decision (s): a ball that has not reached the goal line by then is
-too slow to beat chasing goalies, and counts as short."""
+"""Longest rollout from the start of its swing (s): a ball that has not reached the goal line
+by then is too slow to beat chasing goalies, and counts as short."""
 MODEL_CACHE = 2048
 """Most perturbed model sets an engine keeps (each a few hundred kB)."""
 GROUND_CHUNK = 10
@@ -150,7 +150,11 @@ class RolloutEngine:
         n_p = len(programs)
         b = n_p * n_r
         sub = self.n_substeps
-        horizon = round(HORIZON / self.model.opt.timestep)
+        start = np.array(swing_start) * sub
+        # Each rollout runs for HORIZON from its own swing, whatever its setup took: a stroke
+        # searched from one rest pose is judged the same measured from another.
+        length = round(HORIZON / self.model.opt.timestep)
+        horizon = int(start.max()) + length
         nu = self.model.nu
         full = []
         for prog in programs:
@@ -159,29 +163,26 @@ class RolloutEngine:
             block[: len(c)] = c
             block[len(c) :] = c[-1]
             full.append(block)
-        start = np.array(swing_start) * sub
         setup, early, bad_setup = self._phase_zero(np.array(full), start)
 
         if not self.ground and any(not p.terrain.flat for p in perturbations):
             raise BatterError("uneven ground needs a RolloutEngine built with ground=True")
         models, ball_models = self._models_for(perturbations)
 
-        length = horizon - int(start.min())
         ctrl = np.zeros((b, length, nu))
         state0 = np.repeat(setup, n_r, axis=0)
         qa = 1 + self.index.ball_qpos
         for i in range(n_p):
-            rest = full[i][start[i] :]
-            padded = np.empty((length, nu))
-            padded[: len(rest)] = rest
-            padded[len(rest) :] = rest[-1]
+            padded = full[i][start[i] : start[i] + length]
             for j, p in enumerate(perturbations):
                 row = i * n_r + j
                 # The servo sees q + offset, so it drives the true joint to setpoint - offset.
                 ctrl[row] = padded - p.encoder_offset
                 state0[row, qa : qa + 2] += p.ball_offset
                 state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
-        tracker = BallReferee(b, self.model.opt.timestep, np.repeat(start, n_r), horizon)
+        tracker = BallReferee(
+            b, self.model.opt.timestep, np.repeat(start, n_r), np.repeat(start, n_r) + length
+        )
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
@@ -195,7 +196,6 @@ class RolloutEngine:
             tracker,
             n_r,
             np.repeat(start, n_r),
-            horizon,
             (np.array([r[0] for r in reach]), np.array([r[1] for r in reach])),
             np.array([p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]),
         )
@@ -268,7 +268,6 @@ class RolloutEngine:
         tr: BallReferee,
         n_r: int,
         start: np.ndarray,
-        horizon: int,
         reach: tuple[np.ndarray, np.ndarray],
         margins: np.ndarray,
     ) -> None:
@@ -310,7 +309,7 @@ class RolloutEngine:
             tr.observe_ball_steps(active, steps0, ball, vel)
             # Out of the arm's reach the ball can only be moved by the ball-only world.
             prog = active // n_r
-            at = np.minimum(steps0[:, None] + 1 + np.arange(n)[None, :], horizon - 1)
+            at = np.minimum(steps0[:, None] + 1 + np.arange(n)[None, :], now_reach.shape[1] - 1)
             arm = arm_reach.reach_of(
                 sens[:, :, len(ARM_SENSORS) :].reshape(len(active), n, -1, 3), rbound, SHOULDER
             )
@@ -328,7 +327,7 @@ class RolloutEngine:
             )
             if self.ground:  # the ball-only model's gravity is the slope's: off the pad only
                 beyond &= ~ground.on_pad(ball[:, -1, :2])
-            late = steps0 + n >= horizon
+            late = steps0 + n >= tr.horizon[active]
             leave = beyond | tr.done[active] | late
             hand = leave & ~tr.done[active] & ~late
             tr.handoff(active[hand], out[hand, -1], qa, va)
@@ -361,7 +360,6 @@ class RolloutEngine:
         state[:, 0] = tr.hand_t[active]
         state[:, 1:8] = tr.hand_q[active]
         state[:, 8:14] = tr.hand_v[active]
-        horizon = round(HORIZON / bm.opt.timestep)
         t_step = tr.hand_step[active].copy()
         nu = max(bm.nu, 0)
         # A first chunk just long enough to see whether a ball rolls; the same chunks whether
@@ -383,7 +381,7 @@ class RolloutEngine:
             if self.close_rolling:
                 self._close(models, tr, n_r, closable, active, t_step, out, (mass, inertia))
             chunk = self.chunk
-            over = t_step >= horizon
+            over = t_step >= tr.horizon[active]
             tr.finish_timeouts(active[over & ~tr.done[active]])
             keep = ~tr.done[active] & ~over
             active, state, t_step = active[keep], out[keep, -1], t_step[keep]

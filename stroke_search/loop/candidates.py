@@ -55,6 +55,23 @@ RANGES: dict[str, tuple[float, float]] = {
 FRAMES_RANGE = (8, 30)
 
 
+def random_strokes(n: int, seed: int, builder: CandidateBuilder | None = None) -> list[Stroke]:
+    """``n`` feasible strokes drawn uniformly from the search's whole space: good, bad, slow,
+    wide and bouncing ones alike (for tests and benchmarks of what rolls them out)."""
+    b = builder or CandidateBuilder()
+    rng = np.random.default_rng(seed)
+    out: list[Stroke] = []
+    while len(out) < n:
+        p = StrokeParams(
+            **{k: float(rng.uniform(*v)) for k, v in RANGES.items()},
+            frames=int(rng.integers(*FRAMES_RANGE)),
+        )
+        c = b.build(p, f"random{len(out)}")
+        if c.spec is not None:
+            out.append(c.spec)
+    return out
+
+
 @dataclass(frozen=True)
 class StrokeParams:
     """A stroke in task terms (see the module's docstring for units)."""

@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 import pytest
-from helpers import random_strokes
 
 from batter.world.physics import WorldPhysics
 from stroke_search.engine.measure import programs
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.rollout import GROUND_CHUNK, HORIZON, RolloutEngine
 from stroke_search.engine.world_noise import world_perturbations
+from stroke_search.loop.candidates import random_strokes
 
 FLAT_TOLERANCE = 1e-4
 """Crossings differ between the two hand-overs by what the arm's and the ball's models round

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from helpers import random_strokes
 
 from batter.world.contacts import ContactParams
 from batter.world.model import BALL_RADIUS
@@ -10,6 +9,7 @@ from stroke_search.engine import rolling
 from stroke_search.engine.measure import programs
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.rollout import HORIZON, RolloutEngine
+from stroke_search.loop.candidates import random_strokes
 
 POSITION_TOLERANCE = 2.0 / 7.0 * rolling.SLIP_TOLERANCE * HORIZON + 1e-4
 """What a slip within tolerance can move a ball by (m), the module's bound, plus the 0.1 mm
@@ -41,6 +41,12 @@ def test_closed_paths_end_every_rollout_as_simulation_does(preset, seed):
         assert np.all(dt[ok] < (POSITION_TOLERANCE / np.broadcast_to(speed, dt.shape))[ok])
         sa, sb = np.isfinite(a.speed), np.isfinite(b.speed)
         assert np.array_equal(sa, sb)
+        # The paths, sample for sample (calibrations time samples by their index); the last
+        # may fall either side of the end.
+        for pa, pb in zip(a.paths, b.paths, strict=True):
+            n = min(len(pa), len(pb))
+            assert abs(len(pa) - len(pb)) <= 1
+            assert np.abs(pa[:n] - pb[:n]).max(initial=0) < POSITION_TOLERANCE
     # The point of it: most of the ball's steps are no longer simulated.
     assert closed_eng.ball_steps < 0.4 * sim_eng.ball_steps
 

@@ -120,3 +120,26 @@ def test_arm_model_steps_like_the_whole_scene():
     b, _ = mujoco.rollout.rollout(full, [mujoco.MjData(full)], eng.snapshot[None], ctrl)
     # Rounding differences, grown over 600 steps of a hit (1e-12 m a step would be 1e-9).
     assert np.abs(a - b).max() < 1e-8
+
+
+def test_a_rollouts_time_limit_counts_from_its_swing():
+    """A stroke is judged the same however long its setup: one searched from HOME and measured
+    from READY (a longer way to its prestroke pose) must not lose balls to the clock."""
+    import dataclasses
+
+    from batter.strokes.table import load_dir
+    from stroke_search.engine.rollout import HORIZON
+
+    table = next(t for t in load_dir() if t.name == "search_right")
+    quick = table.stroke()
+    slow = dataclasses.replace(quick, frames={**quick.frames, "pre_stroke": 250})
+    eng = RolloutEngine(rest=table.pose("postrecovery"))
+    perts = eng.perturbations(8, get_preset("default"), 5)
+    a, b = eng.run(programs([quick, slow]), perts, [s.swing_start for s in (quick, slow)])
+    setup_gap = (slow.swing_start - quick.swing_start) * 0.02
+    assert setup_gap > 4.0
+    assert np.nanmax(b.cross_t[:, 3]) > HORIZON
+    assert np.all(a.outcome == SCORED) and np.all(b.outcome == SCORED)
+    # The same stroke after a longer setup (the arm arrives at its prestroke pose otherwise
+    # settled, so paths differ by millimetres and times by tens of milliseconds).
+    assert np.abs(np.mean(b.cross_t - a.cross_t) - setup_gap) < 0.1
