@@ -117,7 +117,8 @@ def parser() -> ArgumentParser:
         action="append",
         metavar="TABLE|DIR",
         help="a stroke table whose parameters a new study tries first, or a stroke directory "
-        "whose table for each target is (search_<target>.json); repeatable",
+        "whose table for each target is (search_<target>.json); repeatable (default: the "
+        "shipped set the search compares with; 'none' starts cold)",
     )
     ap.add_argument(
         "--pruner",
@@ -147,15 +148,32 @@ def given_settings(a: argparse.Namespace) -> set[str]:
     return out
 
 
+def warm_sources(a: argparse.Namespace, noise: str) -> tuple[list[Path], bool]:
+    """Where a new study's first trials come from, and whether the user named them. By default
+    the shipped set the search compares with: a search then starts from the best strokes known
+    for its target, and its winner is measured against them (a search from scratch is a draw:
+    500 trials of seeds 0 to 2 for ``left`` cost 0.61 to 1.69)."""
+    if a.warm_start is None:
+        return [Path(shipped_dir(noise))], False
+    if any(str(p) == "none" for p in a.warm_start):
+        if len(a.warm_start) > 1:
+            raise BatterError("--warm-start none starts cold: give it no other sources")
+        return [], True
+    return list(a.warm_start), True
+
+
 def warm_params_for(
-    name: str, sources: list[Path], notes: list[str]
+    name: str, sources: list[Path], notes: list[str], named: bool = True
 ) -> tuple[dict[str, float], ...]:
+    """The parameters to try first for target ``name``; a directory the user ``named`` without
+    a table for the target gets a note."""
     params = []
     for src in sources:
         if src.is_dir():
             p = src / f"search_{name}.json"
             if not p.is_file():
-                notes.append(f"{name}: no {p.name} in {src} to warm-start from")
+                if named:
+                    notes.append(f"{name}: no {p.name} in {src} to warm-start from")
                 continue
             params.append(warm_start_params(load(p)))
         else:
@@ -213,6 +231,7 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
     physics = read_physics(a.physics) if a.physics is not None else None
     for name, y in targets:
         folder = root.sub(name) if is_set else root
+        sources, named = warm_sources(a, settings["noise"])
         asked = SearchConfig(
             name,
             y,
@@ -227,7 +246,7 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             batch=settings["batch"],
             rest=settings["rest"],
             pruner=settings["pruner"],
-            warm_start=warm_params_for(name, list(a.warm_start or []), notes),
+            warm_start=warm_params_for(name, sources, notes, named),
             physics=str(a.physics) if physics is not None else None,
             physics_sha256=physics.sha256 if physics is not None else None,
         )

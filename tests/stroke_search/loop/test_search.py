@@ -149,11 +149,48 @@ def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, ca
     from stroke_search.loop.candidates import RANGES
 
     monkeypatch.setitem(RANGES, "before", (3.0, 3.5))
-    code = main(["--target", "left", *TINY_SEARCH, "--out", str(tmp_path / "o")])
+    cold = ["--warm-start", "none"]  # the shipped stroke would reach it
+    code = main(["--target", "left", *TINY_SEARCH, *cold, "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert "no stroke reaches target left" in err[0] and "8 trials" in err[0]
     assert not (tmp_path / "o" / "strokes").exists()
+
+
+def test_a_new_search_starts_from_the_shipped_stroke_unless_told_otherwise(tmp_path, capsys):
+    from batter.strokes.table import DEFAULT_DIR
+    from stroke_search.loop.search import warm_start_params
+
+    shipped = warm_start_params(load(DEFAULT_DIR / "search_right.json"))
+    base = ["--target", "right", *TINY_SEARCH]
+    assert main([*base, "--out", str(tmp_path / "a")]) == 0
+    first = trial_params(
+        tmp_path / "a", json.loads((tmp_path / "a" / "summary.json").read_text())["study"]
+    )
+    assert first[0][2] == pytest.approx(shipped)
+    main([*base, "--warm-start", "none", "--out", str(tmp_path / "b")])
+    cold = trial_params(
+        tmp_path / "b", json.loads((tmp_path / "b" / "summary.json").read_text())["study"]
+    )
+    assert cold[0][2] != pytest.approx(shipped)
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                *base,
+                "--warm-start",
+                "none",
+                "--warm-start",
+                str(DEFAULT_DIR),
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--warm-start none" in err[0]
+    assert not (tmp_path / "c").exists()
 
 
 def test_warm_start_tries_the_given_stroke_first(tmp_path):
