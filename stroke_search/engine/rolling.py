@@ -14,10 +14,11 @@ so once a ball rolls, the search's referee can write its crossings and its end a
 of simulating hundreds more steps.
 
 "Rolls" is judged on a window of simulated steps: the ball on the floor throughout (within
-``HOP`` of its contact) and the contact point's speed (the slip) small throughout. A slip s left in the ball would be turned
-into rolling by friction, changing its speed by at most 2/7 s; at ``SLIP_TOLERANCE`` over the
-longest remaining roll (``HORIZON``, 4 s) that moves the ball by under 3 mm. Tests compare the
-closed form with simulation over many rollouts.
+``HOP`` of its contact) and the contact point's speed (the slip) small throughout. A slip s
+left in the ball would be turned into rolling by friction, changing its speed by at most
+2/7 s; at ``SLIP_TOLERANCE`` over the longest remaining roll (``HORIZON``, 4 s) that moves the
+ball by under 3 mm. Tests compare the closed form with simulation over many rollouts: the
+same outcomes, crossings within a tenth of a millimetre.
 
 Uneven ground (bumps, slopes off the pad) and rolling resistance are not in the closed form:
 such rollouts are simulated to their end.
@@ -38,8 +39,8 @@ WINDOW = 20
 2 ms: two and a half times the contact's natural period, so a bounce cannot hide in it)."""
 HOP = 0.001
 """How far above its contact a rolling ball may rise in the window (m). A resting ball sits a
-few microns beyond its margin; a hop this small carries 4 mJ/kg, and without slip its landing
-cannot change how the ball rolls."""
+few microns beyond its margin; a hop this small carries 10 mJ/kg, and without slip its
+landing cannot change how the ball rolls."""
 POST_BANDS = ((-1.1, -1.05), (1.1, 1.15))
 """The goal posts' extent in y (m), as in scene.xml."""
 POST_X = (GOAL_LINE_X, GOAL_LINE_X + 0.05)

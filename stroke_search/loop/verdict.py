@@ -127,22 +127,27 @@ def judge(
             f"scores in {winner.success:.0%} of noisy rollouts (at least {MIN_SUCCESS:.0%} wanted)"
         )
     if hand is not None and winner.cost > hand.cost:
-        problems.append(
-            f"costs more than the hand-tuned {hand.name} ({winner.cost:.3f} > {hand.cost:.3f})"
-        )
+        w, h = _apart(winner.cost, hand.cost)
+        problems.append(f"costs more than the hand-tuned {hand.name} ({w} > {h})")
     if shipped is not None:
+        w, s = _apart(winner.cost, shipped.cost)
         if winner.cost > shipped.cost:
-            notes.append(
-                f"the shipped {shipped.name} is better for this target "
-                f"({shipped.cost:.3f} < {winner.cost:.3f})"
-            )
+            notes.append(f"the shipped {shipped.name} is better for this target ({s} < {w})")
         elif winner.cost == shipped.cost:
-            notes.append(f"as good as the shipped {shipped.name} (cost {shipped.cost:.3f})")
+            notes.append(f"as good as the shipped {shipped.name} (cost {s})")
         else:
-            notes.append(
-                f"better than the shipped {shipped.name} ({winner.cost:.3f} < {shipped.cost:.3f})"
-            )
+            notes.append(f"better than the shipped {shipped.name} ({w} < {s})")
     advice = ""
     if problems or (shipped is not None and winner.cost > shipped.cost):
         advice = f"try more trials (--trials {max(2 * trials, 500)}) or --warm-start {warm_hint}"
     return Verdict(target, target_y, winner, hand, shipped, tuple(problems), tuple(notes), advice)
+
+
+def _apart(a: float, b: float) -> tuple[str, str]:
+    """Two costs with as many decimals (3 to 6) as it takes to tell them apart: a winner that
+    refines its warm start may differ from it in the fourth."""
+    for digits in range(3, 7):
+        fa, fb = f"{a:.{digits}f}", f"{b:.{digits}f}"
+        if fa != fb:
+            break
+    return fa, fb

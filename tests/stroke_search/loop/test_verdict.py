@@ -42,3 +42,10 @@ def test_no_goal_line_crossing_is_not_playable_and_json_is_strict():
     v = judge("left", 0.6, w, HAND, None, 12, "x")
     assert not v.playable and "no rollout reached the goal line" in v.problems
     json.dumps(v.to_json(), allow_nan=False)  # NaN became null
+
+
+def test_costs_that_round_alike_are_shown_apart():
+    shipped = Standing("search_center", 0.05718, 0.0, 0.015, 1.0)
+    w = Standing("search_center", 0.05712, 0.0, 0.015, 1.0)
+    (note,) = judge("center", 0.0, w, None, shipped, 500, "x").notes
+    assert "better than the shipped search_center (0.0571 < 0.0572)" in note
