@@ -15,9 +15,11 @@ differ from them:
 * twice the largest gap between this rollout's own arm and its setpoints seen so far, which
   covers what the rollout's own perturbation does (encoder offsets, gains, a fitted servo).
 
-"Moving away" is asked of the ball's speed away from the shoulder: more than the change a slip
-left in it could still make (friction turns at most 2/7 of the slip into a change of speed),
-with ``AWAY_SPEED`` to spare. A ball moving away on a straight path only gets farther.
+"Moving away" is asked of the ball's speed away from the shoulder in the floor's plane: more
+than the change a slip left in it could still make (friction turns at most 2/7 of the slip
+into a change of speed), plus what a tilted floor could take back of it before the time limit,
+with ``AWAY_SPEED`` to spare. Distance is measured in the floor's plane too, so a ball moving
+away on a straight path only gets farther, however it bounces.
 
 Every point of a geom lies within its bounding radius (MuJoCo's ``geom_rbound``) of its
 centre, so the arm's reach at an instant is the largest centre distance plus that radius.
@@ -85,20 +87,28 @@ def out_of_reach(
     gap: np.ndarray,
     shoulder: np.ndarray,
     margin: np.ndarray | float,
+    slope: np.ndarray,
+    time_left: np.ndarray,
 ) -> np.ndarray:
     """Which balls the arm can no longer touch.
 
     ``ball`` is (rows, 13): the ball's free-joint qpos and qvel (angular velocity in its own
     frame); ``future_reach`` each row's program's reach from now on (m); ``gap`` the largest
     gap seen between each row's arm and its setpoints (m); ``margin`` the two contact margins
-    (m), one or per row.
+    (m), one or per row; ``slope`` the horizontal part of each row's gravity (m/s^2) and
+    ``time_left`` each row's time to its limit (s): a slope could take back that much of the
+    ball's speed away from the arm.
+
+    Distance is taken in the floor's plane: never more than the distance in space, and, unlike
+    it, it only grows while the ball moves away horizontally, whatever the ball's bounces do.
     """
     rel = ball[:, :3] - shoulder
-    dist = np.linalg.norm(rel, axis=1)
     flat = np.maximum(np.linalg.norm(rel[:, :2], axis=1), 1e-9)
     away = (rel[:, :2] * ball[:, 7:9]).sum(axis=1) / flat
     omega = to_world(ball[:, 3:7], ball[:, 10:13])
-    lever = ball[:, 2]  # its height: the contact point is at the floor
-    slip = np.hypot(ball[:, 7] - lever * omega[:, 1], ball[:, 8] + lever * omega[:, 0])
-    far = dist > future_reach + ALLOWANCE + 2.0 * gap + BALL_RADIUS + margin
-    return far & (away > 2.0 / 7.0 * slip + AWAY_SPEED)
+    # The slip that friction can still turn into speed is the one the ball lands with, about
+    # one radius below its centre.
+    slip = np.hypot(ball[:, 7] - BALL_RADIUS * omega[:, 1], ball[:, 8] + BALL_RADIUS * omega[:, 0])
+    reversal = np.linalg.norm(slope, axis=1) * time_left
+    far = flat > future_reach + ALLOWANCE + 2.0 * gap + BALL_RADIUS + margin
+    return far & (away > 2.0 / 7.0 * slip + reversal + AWAY_SPEED)

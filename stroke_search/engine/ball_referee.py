@@ -32,6 +32,9 @@ LINES_X = np.array(WORLD_LINES_X)
 
 STOP_SPEED = 0.05
 """A ball slower than this after contact has stopped (m/s)."""
+BOX_SIDE = 0.002
+"""How near the scoring box's side a closed path may pass while it could still be scored (m):
+wider than a sample's step (under 1 mm at 4 m/s a 2 ms step, sideways)."""
 PATH_EVERY = 5
 """Keep one ball position in this many physics steps, at steps 1, 6, 11, ... from the start,
 with none missing from the swing to the end: plots and calibrations time them by their index
@@ -195,6 +198,13 @@ class BallReferee:
         scored = (at_line <= left) & (y0 < y_line) & (y_line < y1)
         until = np.where(scored, at_line, np.minimum(at_end, left))
         ok = path.clear(until, margin) & (path.min_speed(until) >= 2 * STOP_SPEED)
+        # Simulated, a ball scores if any sample between the goal line and 5 cm past it is in
+        # the box, so a path that passes near the box's side there is left to simulate.
+        t_in = np.where(at_line <= left, np.maximum(at_line - self.dt, 0.0), 0.0)
+        t_out = np.where(at_line <= left, np.minimum(at_end, left) + self.dt, 0.0)
+        y_lo, y_hi = path.y_range(t_in, np.maximum(t_out, t_in))
+        for side in (y0, y1):
+            ok &= ~((at_line <= left) & (y_lo < side + BOX_SIDE) & (y_hi > side - BOX_SIDE))
         t0 = step * self.dt
         for li, lx in enumerate(LINES_X):
             tau = path.reach(float(lx))

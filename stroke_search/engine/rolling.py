@@ -18,7 +18,7 @@ of simulating hundreds more steps.
 left in the ball would be turned into rolling by friction, changing its speed by at most
 2/7 s; at ``SLIP_TOLERANCE`` over the longest remaining roll (``HORIZON``, 4 s) that moves the
 ball by under 3 mm. Tests compare the closed form with simulation over many rollouts: the
-same outcomes, crossings within a tenth of a millimetre.
+same outcomes, crossings within that bound (measured: within a tenth of a millimetre).
 
 Uneven ground (bumps, slopes off the pad) and rolling resistance are not in the closed form:
 such rollouts are simulated to their end.
@@ -74,6 +74,8 @@ def rolls(
     ``gravity`` is (rows, 3), each row's model's gravity; ``margin`` the ball's contact margin
     (m), one or per row; ``mass`` (kg) and ``inertia`` (kg m^2) the ball's.
     """
+    if samples.shape[1] < WINDOW:  # too short a chunk to tell
+        return Rolling(np.zeros(0, dtype=int), np.zeros((0, 2)))
     w = samples[:, -WINDOW:]
     z = w[:, :, 2]
     dist = z - BALL_RADIUS

@@ -198,6 +198,7 @@ class RolloutEngine:
             np.repeat(start, n_r),
             (np.array([r[0] for r in reach]), np.array([r[1] for r in reach])),
             np.array([p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]),
+            np.array([bm.opt.gravity[:2] for bm in ball_models]),
         )
         self._phase_two(ball_models, tracker, n_r, [_closable(p) for p in perturbations])
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
@@ -270,12 +271,14 @@ class RolloutEngine:
         start: np.ndarray,
         reach: tuple[np.ndarray, np.ndarray],
         margins: np.ndarray,
+        slope: np.ndarray,
     ) -> None:
         """The arm and the ball together, until the arm can no longer touch the ball.
 
         ``reach`` is each program's setpoints' reach per step and the most they will reach
         from then on (``arm_reach``), each (programs, horizon); ``margins`` each
-        perturbation's two contact margins (m)."""
+        perturbation's two contact margins (m) and ``slope`` the horizontal part of its
+        ball-only model's gravity (m/s^2)."""
         m = self.model
         now_reach, future_reach = reach
         rbound = m.geom_rbound[self._arm_geoms]
@@ -324,6 +327,8 @@ class RolloutEngine:
                 gap[active],
                 SHOULDER,
                 margins[active % n_r],
+                slope[active % n_r],
+                (tr.horizon[active] - steps0 - n) * m.opt.timestep,
             )
             if self.ground:  # the ball-only model's gravity is the slope's: off the pad only
                 beyond &= ~ground.on_pad(ball[:, -1, :2])

@@ -42,6 +42,9 @@ def same_rollouts(a, b, tolerance):
         assert np.array_equal(np.isfinite(x.cross_t), np.isfinite(y.cross_t))
         ok = np.isfinite(x.cross_t)
         assert np.abs(x.cross_y - y.cross_y)[ok].max(initial=0) < tolerance
+        # The arm's penalties: whatever it does after the hand-over must not have counted.
+        for name in ("floor_contact", "limit_time", "speed_time"):
+            assert np.array_equal(getattr(x, name) > 0, getattr(y, name) > 0), name
 
 
 @pytest.mark.parametrize(("preset", "seed"), [("default", 21), ("high", 22), ("encoders", 23)])

@@ -84,3 +84,27 @@ def test_a_path_near_a_post_or_the_edge_is_not_closed():
     paths = rolling.ClosedPaths(p0, v0, np.zeros((3, 2)))
     until = paths.reach(3.30)
     assert paths.clear(until, 0.0025).tolist() == [True, False, False]
+
+
+def _referee_with_ball(y: float, vy: float):
+    from stroke_search.engine.ball_referee import BallReferee
+
+    tr = BallReferee(1, 0.002, np.array([0]), np.array([2000]))
+    tr.contact_t[0] = 0.5
+    state = np.zeros((1, 14))
+    state[0, 1:4] = (2.5, y, BALL_RADIUS + 0.0025)
+    state[0, 4] = 1.0  # unit quaternion
+    state[0, 8:10] = (2.0, vy)
+    return tr, state
+
+
+def test_a_path_past_the_box_side_is_left_to_simulate():
+    """Just outside the box at the goal line and heading in: simulated, a sample before 5 cm
+    past the line finds it inside (scored), so the closed form must not call it wide."""
+    from stroke_search.engine.outcomes import SCORED
+
+    tr, state = _referee_with_ball(1.077, -0.2)  # y 1.002 at the line, 0.997 at 3.30
+    assert not tr.finish_rolling(np.array([0]), np.array([500]), state, np.zeros((1, 2)), 0.0025)[0]
+    tr, state = _referee_with_ball(0.3, 0.0)  # well inside: closed, scored
+    assert tr.finish_rolling(np.array([0]), np.array([500]), state, np.zeros((1, 2)), 0.0025)[0]
+    assert tr.outcome[0] == SCORED
