@@ -183,7 +183,8 @@ def test_search_report_pngs(search_run):
     page = (rep / "index.html").read_text()
     assert page.index("Verdict:") < page.index("Ball paths")  # the verdict first
     assert "../winner_paths.png" in page and (search_run / "winner_paths.png").is_file()
-    for said in ("started its strokes from", "READY", "not warm-started", "optuna-dashboard"):
+    # A new study starts from the shipped stroke for its target (batter-search's default).
+    for said in ("started its strokes from", "READY", "warm-started</b>: 1", "optuna-dashboard"):
         assert said.lower() in page.lower(), said
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from batter.strokes.table import DEFAULT_DIR, load_dir
+from batter.strokes.table import load_dir
 from batter.world.physics import PARAMETERS, WorldPhysics, read_physics
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_file import physics_json, write_physics
@@ -38,9 +38,14 @@ FLOOR = {"floor_friction": PARAMETERS["floor_friction"].nominal / 2}
 pytestmark = pytest.mark.slow
 
 
+STROKES = Path(__file__).resolve().parents[2] / "data" / "calibration_strokes"
+"""The strokes these fits shoot: a set shipped once, kept here so that the calibration is
+tested on the same shots while the shipped set is searched again release after release."""
+
+
 @pytest.fixture(scope="module")
 def tables():
-    return {t.name: t for t in load_dir(DEFAULT_DIR)}
+    return {t.name: t for t in load_dir(STROKES)}
 
 
 def launch_ratio(world: WorldPhysics, tables) -> float:

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import ROOT
 
 from batter.play.observations import read_observations
 from batter.play.trace_shots import convert
@@ -17,6 +18,11 @@ from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_holdout import observed_crossing
 from stroke_search.loop.calib_problem import usable
 
+STROKES = ROOT / "tests" / "data" / "calibration_strokes"
+"""A set shipped once, whose strokes hit the ball cleanly: a stroke that lifts it (some of the
+later sets') takes another bounce at the micrometre scale, shot by shot, and this test compares
+single shots with single rollouts."""
+
 
 @pytest.fixture(scope="module")
 def game(tmp_path_factory):
@@ -24,6 +30,7 @@ def game(tmp_path_factory):
     subprocess.run(
         [
             *(sys.executable, "-m", "batter.play.cli", "--level", "easy", "--seed", "0"),
+            *("--strokes", str(STROKES)),
             *("--quiet", "--trace", str(d / "trace.csv"), "--report", str(d / "report")),
         ],
         check=True,
@@ -38,15 +45,19 @@ def test_converted_shots_are_what_our_rollouts_play(game, tmp_path):
         calibrate_main(
             [
                 *("convert", str(game / "trace.csv"), "--report", str(game / "report")),
-                *("--out", str(out), "--strokes", str(DEFAULT_DIR)),
+                *("--out", str(out), "--strokes", str(STROKES)),
             ]
         )
         == 0
     )
     shots = read_observations(out)
     play = json.loads((game / "report" / "play.json").read_text())
-    assert len(shots) == sum(s["swung"] for s in play["shots"]) > 0
-    tables = {t.name: t for t in load_dir(DEFAULT_DIR)}
+    # Every shot swung is converted but those whose swing started late (the robot settled
+    # late): their balls left later than their strokes' rollouts would have them.
+    skipped = convert(game / "trace.csv", game / "report", load_dir(STROKES)).skipped
+    assert all("late" in why for why in skipped)
+    assert len(shots) + len(skipped) == sum(s["swung"] for s in play["shots"]) > len(skipped)
+    tables = {t.name: t for t in load_dir(STROKES)}
     for s in shots:
         assert s.stroke in tables
         # The decision's own control step ends 0.02 s after it; the ball sits still until the
