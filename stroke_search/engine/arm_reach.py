@@ -33,7 +33,7 @@ import numpy as np
 from batter.world import tx90l
 from batter.world.interface import Setpoint
 from batter.world.model import BALL_RADIUS, SceneIndex
-from stroke_search.engine.rolling import to_world
+from stroke_search.engine.rolling import slip
 from stroke_search.engine.scenes import ARM_GEOMS
 
 ALLOWANCE = 0.10
@@ -105,10 +105,9 @@ def out_of_reach(
     rel = ball[:, :3] - shoulder
     flat = np.maximum(np.linalg.norm(rel[:, :2], axis=1), 1e-9)
     away = (rel[:, :2] * ball[:, 7:9]).sum(axis=1) / flat
-    omega = to_world(ball[:, 3:7], ball[:, 10:13])
     # The slip that friction can still turn into speed is the one the ball lands with, about
     # one radius below its centre.
-    slip = np.hypot(ball[:, 7] - BALL_RADIUS * omega[:, 1], ball[:, 8] + BALL_RADIUS * omega[:, 0])
+    slipping = slip(ball, BALL_RADIUS)
     reversal = np.linalg.norm(slope, axis=1) * time_left
     far = flat > future_reach + ALLOWANCE + 2.0 * gap + BALL_RADIUS + margin
-    return far & (away > 2.0 / 7.0 * slip + reversal + AWAY_SPEED)
+    return far & (away > 2.0 / 7.0 * slipping + reversal + AWAY_SPEED)

@@ -25,7 +25,7 @@ from stroke_search.engine.outcomes import (
     WIDE,
     RolloutResult,
 )
-from stroke_search.engine.rolling import ClosedPaths
+from stroke_search.engine.rolling import POST_BANDS, ClosedPaths
 from stroke_search.engine.scenes import ARM_SENSORS
 
 LINES_X = np.array(WORLD_LINES_X)
@@ -177,19 +177,21 @@ class BallReferee:
         step: np.ndarray,
         state: np.ndarray,
         acceleration: np.ndarray,
-        margin: float,
+        margin: np.ndarray | float,
     ) -> np.ndarray:
         """End the rows whose balls roll (``rolling``) from their path in closed form.
 
         ``step`` is each row's physics step at ``state`` (time, qpos, qvel of the ball-only
-        model); ``acceleration`` its horizontal acceleration from then on (m/s^2). A row ends
+        model); ``acceleration`` its horizontal acceleration from then on (m/s^2); ``margin``
+        its ball's contact margin (m), one or per row. A row ends
         as a simulation would, at the goal (scored or wide) or at its time limit (short),
         with the crossings and path samples it passes on the way. Rows whose closed path could
         touch a post, leave the floor, turn back or stop are left to simulate. Returns which
         rows ended.
         """
         live = ~self.done[rows]
-        rows, step, state, acceleration = rows[live], step[live], state[live], acceleration[live]
+        rows, step, state = rows[live], step[live], state[live]
+        acceleration, margin = acceleration[live], np.broadcast_to(margin, live.shape)[live]
         path = ClosedPaths(state[:, 1:4], state[:, 8:10], acceleration)
         left = (self.horizon[rows] - step) * self.dt
         at_line, at_end = path.reach(GOAL_LINE_X), path.reach(GOAL_LINE_X + 0.05)
@@ -255,10 +257,7 @@ class BallReferee:
             code = NO_CONTACT
         elif code == WIDE and not np.isnan(self.cross_y[r, 3]):
             y = self.cross_y[r, 3]
-            if (
-                -1.1 - BALL_RADIUS < y < -1.05 + BALL_RADIUS
-                or 1.1 - BALL_RADIUS < y < 1.15 + BALL_RADIUS
-            ):
+            if any(lo - BALL_RADIUS < y < hi + BALL_RADIUS for lo, hi in POST_BANDS):
                 code = POST
         self.outcome[r] = code
         self.done[r] = True

@@ -80,16 +80,19 @@ def rolls(
     z = w[:, :, 2]
     dist = z - BALL_RADIUS
     touching = (dist < np.reshape(margin, (-1, 1)) + HOP).all(axis=1) & (dist > 0).all(axis=1)
-    omega = to_world(w[:, :, 3:7], w[:, :, 10:13])
     rho = BALL_RADIUS + 0.5 * dist
-    slip_x = w[:, :, 7] - rho * omega[:, :, 1]
-    slip_y = w[:, :, 8] + rho * omega[:, :, 0]
-    slip = np.hypot(slip_x, slip_y).max(axis=1)
-    ok = touching & (slip < SLIP_TOLERANCE)
+    ok = touching & (slip(w, rho).max(axis=1) < SLIP_TOLERANCE)
     rows = np.flatnonzero(ok)
     rho_end = rho[rows, -1]
     factor = 1.0 / (1.0 + inertia / (mass * rho_end**2))
     return Rolling(rows, gravity[rows, :2] * factor[:, None])
+
+
+def slip(ball: np.ndarray, lever: np.ndarray | float) -> np.ndarray:
+    """The speed over the floor of the ball's lowest point (m/s), (...,), from its free-joint
+    qpos and qvel (..., 13), with the contact point ``lever`` below its centre (m)."""
+    omega = to_world(ball[..., 3:7], ball[..., 10:13])
+    return np.hypot(ball[..., 7] - lever * omega[..., 1], ball[..., 8] + lever * omega[..., 0])
 
 
 def to_world(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -122,7 +125,7 @@ class ClosedPaths:
         """Horizontal speeds (m/s), (n,), at times ``t`` (s), (n,)."""
         return np.hypot(*(self.v0 + self.a * np.asarray(t, dtype=float)[:, None]).T)
 
-    def reach(self, x: float) -> np.ndarray:
+    def reach(self, x: float | np.ndarray) -> np.ndarray:
         """First time each centre reaches ``x`` from behind it, moving forward (s), (n,); inf
         where it never does."""
         c = self.p0[:, 0] - x
@@ -154,7 +157,7 @@ class ClosedPaths:
         ys = np.stack([self.xy(t)[:, 1] for t in (t0, t1, t_star)])
         return ys.min(axis=0), ys.max(axis=0)
 
-    def clear(self, until: np.ndarray, margin: float) -> np.ndarray:
+    def clear(self, until: np.ndarray, margin: np.ndarray | float) -> np.ndarray:
         """Which balls, over [0, until], keep moving toward the goal, off the posts and inside
         the floor's edges. Their x then only grows, so the floor's far end (x = 4 m, beyond
         the goal) needs no check."""

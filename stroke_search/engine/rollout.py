@@ -83,11 +83,11 @@ class RolloutEngine:
         program_reach: bool = True,
     ) -> None:
         self.close_rolling = close_rolling
+        """Whether a rolling ball's path is closed in closed form (``rolling``) rather than
+        simulated to its end."""
         self.program_reach = program_reach
         """Whether the ball leaves the arm's part of a rollout once it is out of the reach of
         the rest of its program (``arm_reach``), not only out of the whole arm's."""
-        """Whether a rolling ball's path is closed in closed form (``rolling``) rather than
-        simulated to its end."""
         self.rest = np.array(rest, dtype=float)
         """The arm's pose at the decision: every program must start here (rad)."""
         self.contacts = contacts or ContactParams()
@@ -186,6 +186,8 @@ class RolloutEngine:
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
+        gravity = np.array([bm.opt.gravity for bm in ball_models])
+        """Per perturbation, the gravity the ball feels once alone (a slope's, off the pad)."""
         reach = [
             arm_reach.setpoint_reach(self.model, prog, sub, horizon, SHOULDER) for prog in programs
         ]
@@ -198,9 +200,9 @@ class RolloutEngine:
             np.repeat(start, n_r),
             (np.array([r[0] for r in reach]), np.array([r[1] for r in reach])),
             np.array([p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]),
-            np.array([bm.opt.gravity[:2] for bm in ball_models]),
+            gravity[:, :2],
         )
-        self._phase_two(ball_models, tracker, n_r, [_closable(p) for p in perturbations])
+        self._phase_two(ball_models, tracker, n_r, gravity, _closable(perturbations))
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
 
     def _models_for(
@@ -349,11 +351,12 @@ class RolloutEngine:
         models: list[mujoco.MjModel],
         tr: BallReferee,
         n_r: int,
-        closable: list[float | None],
+        gravity: np.ndarray,
+        closable: np.ndarray,
     ) -> None:
-        """The ball alone, from its handoff to its end. ``closable[j]`` is perturbation j's
-        ball contact margin (m) if a rolling ball's path may be closed in it (``rolling``),
-        else None."""
+        """The ball alone, from its handoff to its end. Per perturbation j, ``gravity[j]`` is
+        its ball-only model's gravity (m/s^2) and ``closable[j]`` its ball's contact margin (m)
+        if a rolling ball's path may be closed in it (``rolling``), else NaN."""
         active = np.flatnonzero(tr.handed & ~tr.done)
         if not active.size:
             return
@@ -384,7 +387,15 @@ class RolloutEngine:
             tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
             t_step = t_step + chunk
             if self.close_rolling:
-                self._close(models, tr, n_r, closable, active, t_step, out, (mass, inertia))
+                self._close(
+                    tr,
+                    gravity[active % n_r],
+                    closable[active % n_r],
+                    active,
+                    t_step,
+                    out,
+                    (mass, inertia),
+                )
             chunk = self.chunk
             over = t_step >= tr.horizon[active]
             tr.finish_timeouts(active[over & ~tr.done[active]])
@@ -393,38 +404,35 @@ class RolloutEngine:
 
     def _close(
         self,
-        models: list[mujoco.MjModel],
         tr: BallReferee,
-        n_r: int,
-        closable: list[float | None],
+        gravity: np.ndarray,
+        margin: np.ndarray,
         active: np.ndarray,
         t_step: np.ndarray,
         out: np.ndarray,
         ball: tuple[float, float],
     ) -> None:
-        """End the rows of a ball-only chunk whose balls roll, in closed form."""
-        margin = np.array([closable[k % n_r] for k in active], dtype=float)
+        """End the rows of a ball-only chunk whose balls roll, in closed form; ``gravity`` and
+        ``margin`` are each row's (``_phase_two``)."""
         live = np.flatnonzero(~tr.done[active] & np.isfinite(margin))
         if not live.size:
             return
-        gravity = np.array([models[k % n_r].opt.gravity for k in active[live]])
-        found = rolling.rolls(out[live, :, 1:14], gravity, *ball, margin[live])
+        found = rolling.rolls(out[live, :, 1:14], gravity[live], *ball, margin[live])
         rows = live[found.rows]
-        for m in np.unique(margin[rows]):
-            same = margin[rows] == m
-            tr.finish_rolling(
-                active[rows[same]],
-                t_step[rows[same]],
-                out[rows[same], -1],
-                found.acceleration[same],
-                float(m),
-            )
+        tr.finish_rolling(
+            active[rows], t_step[rows], out[rows, -1], found.acceleration, margin[rows]
+        )
 
 
-def _closable(p: Perturbation) -> float | None:
-    """The ball's contact margin (m) if a rolling ball's path can be closed under ``p``: flat
-    ground and no rolling resistance; else None."""
-    return p.contacts.ball_margin if p.terrain.flat and p.contacts.rolling == 0 else None
+def _closable(perturbations: list[Perturbation]) -> np.ndarray:
+    """Per perturbation, the ball's contact margin (m) if a rolling ball's path can be closed
+    under it (flat ground, no rolling resistance), else NaN."""
+    return np.array(
+        [
+            p.contacts.ball_margin if p.terrain.flat and p.contacts.rolling == 0 else np.nan
+            for p in perturbations
+        ]
+    )
 
 
 def _diverged(state0: np.ndarray, out: np.ndarray, dt: float) -> np.ndarray:
