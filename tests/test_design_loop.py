@@ -3,6 +3,7 @@ and a resume can neither mix studies nor overwrite a run it refuses."""
 
 import hashlib
 import json
+import shutil
 import subprocess
 import sys
 
@@ -111,6 +112,37 @@ def test_resume_refuses_conflicts_writing_nothing_and_continues_matching_ones(ti
     summary = json.loads((tiny_run / "summary.json").read_text())
     assert summary["trials"] == 12
     assert json.loads((tiny_run / "config.json").read_text())["rollouts"] == 4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stamp", [1, None])
+def test_resume_refuses_a_study_measured_under_other_rollout_rules(tiny_run, tmp_path, stamp):
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    from stroke_search.engine.rollout import RULES
+    from stroke_search.loop.study import RULES_ATTR
+
+    run = tmp_path / "left"
+    shutil.copytree(tiny_run, run)
+    storage = JournalStorage(JournalFileBackend(str(run / "study.journal")))
+    (summary,) = optuna.get_all_study_summaries(storage)
+    assert summary.user_attrs[RULES_ATTR] == RULES  # a new study is stamped
+    study_id = storage.get_study_id_from_name(summary.study_name)
+    # As a study from another version would read: other rules, or none recorded.
+    storage.set_study_user_attr(study_id, RULES_ATTR, stamp)
+    before = digest(run)
+    r = subprocess.run(
+        search_cmd("--out", str(run), "--resume", "--trials", "12"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "rollout rules" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert digest(run) == before
 
 
 @pytest.mark.slow

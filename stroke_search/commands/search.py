@@ -24,6 +24,7 @@ from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable, load, save
 from batter.world.physics import read_physics
+from stroke_search.engine.rollout import RULES
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
@@ -35,7 +36,7 @@ from stroke_search.loop.search import (
     with_verdict,
     write_outputs,
 )
-from stroke_search.loop.study import open_storage
+from stroke_search.loop.study import open_storage, peek_rules
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
 from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
@@ -304,6 +305,8 @@ class Outcome:
 
 def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     cfg = job.cfg
+    if cfg.resume:
+        peek_rules(cfg.storage, job.folder.root, cfg.study_name, RULES)
     if cfg.resume and job.folder.config.is_file() and not quiet:
         print(f"{label}resuming study {cfg.study_name} in {job.folder.root}", file=sys.stderr)
     write_json(job.folder.config, cfg.to_json())

@@ -63,6 +63,12 @@ HORIZON = 4.0
 by then is too slow to beat chasing goalies, and counts as short."""
 MODEL_CACHE = 2048
 """Most perturbed model sets an engine keeps (each a few hundred kB)."""
+RULES = 2
+"""Version of what a rollout measures, raised by any change that alters a rollout's figures (a
+change that leaves them the same bit for bit keeps it). A study's trials compare only under one
+version: a search refuses to resume a study begun under another (``study.check_rules``).
+1: studies from before the version was recorded; 2: the time limit counts from each rollout's
+swing, a rollout's first event ends it, and a rolling ball's path is closed in form."""
 GROUND_CHUNK = 10
 """Physics steps per chunk of the first phase on uneven ground: the slope then starts at most
 20 ms after the ball leaves its pad (about 1 mm of drift at the goal per degree)."""

@@ -20,7 +20,7 @@ from batter.world.physics import WorldPhysics, read_physics
 from stroke_search.engine.measure import measure, programs
 from stroke_search.engine.noise import Perturbation, get_preset
 from stroke_search.engine.outcomes import RolloutResult
-from stroke_search.engine.rollout import RolloutEngine
+from stroke_search.engine.rollout import RULES, RolloutEngine
 from stroke_search.engine.world_noise import world_perturbations
 from stroke_search.loop import workers
 from stroke_search.loop.candidates import Candidate, CandidateBuilder, StrokeParams
@@ -30,7 +30,13 @@ from stroke_search.loop.interrupt import GentleStop
 from stroke_search.loop.pruning import make_pruner, stages
 from stroke_search.loop.remeasure import moved
 from stroke_search.loop.run_folder import RunFolder, RunSummary
-from stroke_search.loop.study import distributions, make_sampler, open_storage, open_study
+from stroke_search.loop.study import (
+    check_rules,
+    distributions,
+    make_sampler,
+    open_storage,
+    open_study,
+)
 from stroke_search.loop.targets import parse_target
 from stroke_search.loop.verdict import Verdict
 
@@ -106,6 +112,7 @@ def run_search(
     storage = open_storage(cfg.storage, cfg.out)
     sampler = make_sampler(cfg.sampler, cfg.seed, cfg.trials)
     study = open_study(cfg.study_name, storage, sampler, cfg.resume, make_pruner(cfg.pruner))
+    check_rules(study, RULES)
     rest = RESTS[cfg.rest]
     world = search_world(cfg)
     contacts = world.contacts if world is not None else None

@@ -88,6 +88,40 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
     raise StorageError(f"cannot open storage {url}: {first}")
 
 
+RULES_ATTR = "rollout_rules"
+"""The study's user attribute that records the rollout rules its trials were measured under."""
+
+
+def check_rules(study: optuna.Study, rules: int, stamp: bool = True) -> None:
+    """Refuse a study begun under other rollout rules than ``rules`` (``rollout.RULES``): its
+    costs would not compare with new trials'. A new study is stamped with them (``stamp``)."""
+    said = study.user_attrs.get(RULES_ATTR)
+    if said is None and not study.get_trials(deepcopy=False):
+        if stamp:
+            study.set_user_attr(RULES_ATTR, rules)
+        return
+    if said != rules:
+        began = f"rollout rules {said}" if said is not None else "rollout rules not recorded (1)"
+        raise StorageError(
+            f"study {study.study_name!r} was measured under {began}; this version measures "
+            f"under rules {rules}, so its trials would not compare with new ones: start a new "
+            "study (another --out), warm-started from its winner's table with --warm-start DIR"
+        )
+
+
+def peek_rules(url: str | None, run_dir: Path, name: str, rules: int) -> None:
+    """``check_rules`` on a study to be resumed, writing nothing: before a resume writes its
+    config, a study it must refuse is refused."""
+    if url is None and not (run_dir / JOURNAL_NAME).is_file():
+        return  # nothing to resume: the study will be new
+    storage = open_storage(url, run_dir)
+    try:
+        study = optuna.load_study(study_name=name, storage=storage)
+    except KeyError:
+        return
+    check_rules(study, rules, stamp=False)
+
+
 def open_study(
     name: str,
     storage: optuna.storages.BaseStorage,
