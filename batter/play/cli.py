@@ -211,6 +211,8 @@ def play(argv: list[str] | None = None) -> int:
     )
     if physics is not None and not a.quiet:
         print(f"physics: {physics.path} (sha256 {physics.sha256[:12]})")
+    if physics is not None and physics.caveat():
+        print(f"{PROG}: note: {physics.caveat()}", file=sys.stderr)
     if a.seeds is not None:
         return play_seeds(a, spec, stroke_set.notes)
     game, robot = new_game(spec)

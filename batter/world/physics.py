@@ -205,6 +205,18 @@ class PhysicsFile:
     path: Path
     sha256: str
     """SHA-256 of the file's bytes: what a search and a stroke table record."""
+    generalizes: bool | None = None
+    """What its calibration found of its held-out shots: whether the fitted world predicts
+    them no worse than ours (None: none held out, or not said)."""
+
+    def caveat(self) -> str | None:
+        """A note for a user about to play or search in this world, if its fit said so."""
+        if self.generalizes is False:
+            return (
+                f"{self.path}'s calibration predicted its held-out shots worse than our world "
+                "does: its values explain its own shots only"
+            )
+        return None
 
     @property
     def provenance(self) -> dict[str, str]:
@@ -309,11 +321,25 @@ def read_physics(path: Path) -> PhysicsFile:
     try:
         data = json.loads(raw.decode("utf-8"), parse_constant=reject)
         world = world_from_json(data)
+        general = _generalizes(data)
     except (ValueError, RecursionError) as e:
         raise BatterError(f"malformed physics file {path}: {e}") from None
     except _Bad as e:
         raise BatterError(f"physics file {path}: {e}") from None
-    return PhysicsFile(world, path, hashlib.sha256(raw).hexdigest())
+    return PhysicsFile(world, path, hashlib.sha256(raw).hexdigest(), general)
+
+
+def _generalizes(data: object) -> bool | None:
+    """``held_out.generalizes`` of a physics file, if it says (``batter-calibrate``'s)."""
+    held = data.get("held_out") if isinstance(data, dict) else None
+    if held is None:
+        return None
+    if not isinstance(held, dict):
+        raise _Bad("held_out must be an object")
+    said = held.get("generalizes")
+    if said is not None and not isinstance(said, bool):
+        raise _Bad("held_out.generalizes must be true, false or null")
+    return said
 
 
 def nominal_vector(names: tuple[str, ...]) -> np.ndarray:

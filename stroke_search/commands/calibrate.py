@@ -19,6 +19,7 @@ import argparse
 import hashlib
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from batter.base.atomic import check_output
 from batter.base.cli import ArgumentParser, add_seed, bounded_int, finite_float, run
@@ -26,6 +27,9 @@ from batter.base.errors import BatterError
 from batter.play.observations import read_observations, write_observations
 from batter.strokes.table import StrokeTable, load_dir
 from batter.world.physics import PARAMETERS
+
+if TYPE_CHECKING:
+    from stroke_search.loop.calib_holdout import Summary
 
 PROG = "batter-calibrate"
 SUBCOMMANDS = ("convert", "synth")
@@ -217,7 +221,19 @@ def fit(argv: list[str]) -> int:
             )
         print(f"wrote {physics}")
         print(f"wrote {page}")
+    if summary.generalizes is False:
+        print(f"{PROG}: warning: {not_general(summary)}", file=sys.stderr)
     return 0
+
+
+def not_general(summary: Summary) -> str:
+    return (
+        "the calibrated world predicts the held-out shots worse than ours (goal-line y "
+        f"{summary.y_before * 100:.1f} -> {summary.y_after * 100:.1f} cm, time "
+        f"{summary.t_before:.3f} -> {summary.t_after:.3f} s): the fit explains its own shots "
+        "only, and its values and sigmas are not to be trusted; shoot more strokes, or fit "
+        "fewer --params"
+    )
 
 
 def convert_cmd(argv: list[str]) -> int:

@@ -230,6 +230,8 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
     jobs: list[Job] = []
     notes: list[str] = []
     physics = read_physics(a.physics) if a.physics is not None else None
+    if physics is not None and physics.caveat():
+        print(f"{PROG}: note: {physics.caveat()}", file=sys.stderr)
     for name, y in targets:
         folder = root.sub(name) if is_set else root
         sources, named = warm_sources(a, settings["noise"])

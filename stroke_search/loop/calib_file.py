@@ -99,7 +99,11 @@ def physics_json(
         },
         "shots": shots,
         "held_out": {
-            k: _num(v) if isinstance(v, float) else v for k, v in dataclasses.asdict(held).items()
+            **{
+                k: _num(v) if isinstance(v, float) else v
+                for k, v in dataclasses.asdict(held).items()
+            },
+            "generalizes": held.generalizes,
         },
     }
 

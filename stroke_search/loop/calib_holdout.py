@@ -131,6 +131,25 @@ class Summary:
     y_worst_after: float
     t_worst_after: float
 
+    @property
+    def generalizes(self) -> bool | None:
+        """Whether the fitted world predicts the held-out shots no worse than ours, within
+        ``Y_SLACK`` and ``T_SLACK``; None without held-out shots read. A fit that does not
+        generalize found values that explain its own shots only: its values and sigmas are
+        not to be trusted, however small the sigmas."""
+        if not self.read:
+            return None
+        return bool(
+            self.y_after <= self.y_before + Y_SLACK and self.t_after <= self.t_before + T_SLACK
+        )
+
+
+Y_SLACK = 0.01
+"""How much worse than ours a fitted world's held-out goal-line y may be and still count as
+no worse (m): a centimetre, the camera's error on a sample."""
+T_SLACK = 0.02
+"""The same for the time at x = 3.25 (s): one control step."""
+
 
 def summarize(errors: list[ShotError]) -> Summary:
     ok = [

@@ -137,6 +137,19 @@ def _f(v: float, digits: int = 3) -> str:
     )
 
 
+def _verdict(summary: Summary) -> str:
+    """Whether the fit predicts what it was not fitted to, said where a reader looks first."""
+    if summary.generalizes is None:
+        return "<p>No held-out shot was read: nothing says whether the fit generalizes.</p>"
+    if summary.generalizes:
+        return "<p>The fitted world predicts the held-out shots no worse than ours.</p>"
+    return (
+        "<p><b>The fit does not generalize</b>: the fitted world predicts the held-out shots "
+        "worse than ours. Its values explain its own shots only; its sigmas are not to be "
+        "trusted, however small. Shoot more strokes, or fit fewer parameters.</p>"
+    )
+
+
 def build_report(
     out: Path,
     c: Calibration,
@@ -179,6 +192,7 @@ def build_report(
 {_f(summary.y_before * 100, 1)} cm before, {_f(summary.y_after * 100, 1)} cm after (worst
 {_f(summary.y_worst_after * 100, 1)} cm); mean |time error at x = 3.25|
 {_f(summary.t_before)} s before, {_f(summary.t_after)} s after (worst {_f(summary.t_worst_after)} s).</p>
+{_verdict(summary)}
 <img src="held_out.png" alt="held-out errors">
 <h2>Parameters</h2>
 <table><tr><th>parameter</th><th>world</th><th>estimate</th><th>ours</th><th>sigma</th>

@@ -114,6 +114,8 @@ def test_physics_file_round_trip(tmp_path):
         (lambda d: d["parameters"].update(spin={"fitted": True}), "unknown parameter"),
         (lambda d: d["parameters"]["servo_gain"].update(value=3.0), "not what world holds"),
         (lambda d: d["world"].update(servo_gain="fast"), "finite number"),
+        (lambda d: d.update(held_out={"generalizes": "yes"}), "generalizes must be"),
+        (lambda d: d.update(held_out=[1]), "held_out must be"),
     ],
 )
 def test_bad_physics_files_are_one_line(tmp_path, change, why):
@@ -124,6 +126,29 @@ def test_bad_physics_files_are_one_line(tmp_path, change, why):
     with pytest.raises(BatterError) as e:
         read_physics(path)
     assert why in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("said", [True, False, None])
+def test_a_physics_file_says_whether_its_fit_generalizes(tmp_path, said):
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps(_physics(WorldPhysics(), held_out={"generalizes": said})))
+    f = read_physics(path)
+    assert f.generalizes is said
+    # Only a fit that predicted its held-out shots worse than our world earns a caveat.
+    assert (f.caveat() is not None) == (said is False)
+
+
+def test_a_fit_generalizes_when_held_out_shots_are_no_worse_than_ours():
+    from stroke_search.loop.calib_holdout import T_SLACK, Y_SLACK, Summary
+
+    def held(y_before, y_after, t_before, t_after, read=3):
+        return Summary(3, read, y_before, y_after, t_before, t_after, y_after, t_after)
+
+    assert held(0.10, 0.08, 0.9, 0.2).generalizes is True
+    assert held(0.01, 0.01 + Y_SLACK * 0.9, 0.05, 0.05 + T_SLACK * 0.9).generalizes is True
+    assert held(0.012, 0.097, 0.106, 0.119).generalizes is False  # y 8.5 cm worse
+    assert held(0.009, 0.010, 0.049, 0.088).generalizes is False  # t 39 ms worse
+    assert held(math.nan, math.nan, math.nan, math.nan, read=0).generalizes is None
 
 
 def test_physics_file_rejects_nan(tmp_path):

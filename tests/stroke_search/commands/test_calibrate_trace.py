@@ -125,3 +125,23 @@ def test_bad_input_is_one_line(tmp_path, monkeypatch, capsys, args, why):
     err = capsys.readouterr().err.strip()
     assert why in err and "\n" not in err
     assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.slow
+def test_a_fit_says_whether_it_predicts_its_held_out_shots(tmp_path, capsys):
+    obs = tmp_path / "obs.csv"
+    strokes = "search_center,search_right,search_y+0.35,search_y-0.35"
+    synth = ["synth", "--strokes", str(STROKES), "--out", str(obs), "--only", strokes]
+    assert calibrate_main([*synth, "--set", "floor_restitution=0.3", "--shots", "2"]) == 0
+    out = tmp_path / "fit"
+    args = [str(obs), "--strokes", str(STROKES), "--out", str(out), "--trials", "24"]
+    assert calibrate_main([*args, "--holdout", "search_y-0.35", "--params", "floor_friction"]) == 0
+    held = json.loads((out / "physics.json").read_text())["held_out"]
+    assert held["read"] > 0
+    worse = (
+        held["y_after"] > held["y_before"] + 0.01 or held["t_after"] > held["t_before"] + 0.02
+    )
+    assert held["generalizes"] is (not worse)
+    err = capsys.readouterr().err
+    assert ("does not generalize" in (out / "report" / "index.html").read_text()) == worse
+    assert ("warning: the calibrated world predicts the held-out shots worse" in err) == worse
