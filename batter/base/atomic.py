@@ -272,13 +272,16 @@ def check_output(
     *,
     directory: bool = False,
     formats: Mapping[str, str | None] | None = None,
+    inside: Mapping[str, bool] | None = None,
 ) -> None:
     """Raise BatterError unless ``path`` can be written: to be called before any work.
 
     A file output needs an existing, writable parent directory (or to be a writable special
-    file). A directory output (``directory``) may be missing if it can be created. ``formats``
-    maps the suffixes allowed, each to the program that writes it, which must be on the PATH.
-    ``what`` names the output in the message, e.g. ``"--trace"``.
+    file). A directory output (``directory``) may be missing if it can be created; ``inside``
+    names what the command will write in it, each relative path mapped to whether it is a
+    directory, so that a file where a directory goes (or the reverse) is refused before the
+    work, not after it. ``formats`` maps the suffixes allowed, each to the program that writes
+    it, which must be on the PATH. ``what`` names the output in the message, e.g. ``"--trace"``.
     """
     path = Path(path)
 
@@ -301,6 +304,17 @@ def check_output(
         if st is not None and not stat.S_ISDIR(st.st_mode):
             refuse("it exists and is not a directory")
         _check_dir(target if st is not None else _existing_ancestor(target, refuse), refuse)
+        for name, is_dir in (inside or {}).items():
+            try:
+                inner = _stat(target / name)
+            except OSError as e:
+                refuse(_reason(e))
+            if inner is None:
+                continue
+            if is_dir and not stat.S_ISDIR(inner.st_mode):
+                refuse(f"{path / name} exists and is not a directory")
+            if not is_dir and stat.S_ISDIR(inner.st_mode):
+                refuse(f"{path / name} is a directory")
         return
     if st is not None and stat.S_ISDIR(st.st_mode):
         refuse("it is a directory")

@@ -29,6 +29,7 @@ import numpy as np
 
 from batter.base.atomic import write_text
 from batter.base.errors import BatterError
+from batter.base.reading import read_text
 
 COLUMNS = ("shot", "stroke", "t", "ball_x", "ball_y", "ball_z")
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,63}")
@@ -114,13 +115,7 @@ def parse_observations(text: str, source: str) -> list[Shot]:
 
 def read_observations(path: Path) -> list[Shot]:
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise BatterError(f"cannot read observations {path}: {e.strerror or e}") from None
-    except UnicodeDecodeError:
-        raise BatterError(f"observations {path} are not UTF-8 text") from None
-    return parse_observations(text, str(path))
+    return parse_observations(read_text(path, "observations"), str(path))
 
 
 def format_observations(shots: list[Shot]) -> str:

@@ -32,6 +32,8 @@ from batter.world.game import Game, GameResult, StepRecord
 from batter.world.goalies import HALF_WIDTH
 from batter.world.model import BALL_START, GOAL_LINE_X, GOALIE_X, LINES_X
 
+FILES = ("play.json", "steps.npz", "timeline.png", "prediction.png", "paths.png", "index.html")
+"""What a play report folder holds (a test holds the report to it)."""
 HORIZON = 1.5
 """How far ahead the recorded goalie predictions look (s): about a shot's travel time."""
 FIG_DPI = 100

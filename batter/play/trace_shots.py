@@ -20,6 +20,7 @@ late, see the FSM) is skipped: its ball left later than its stroke's rollouts wo
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from batter.base.errors import BatterError
+from batter.base.reading import read_text
 from batter.play.observations import Shot
 from batter.strokes.table import StrokeTable
 from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_X
@@ -46,8 +48,9 @@ class Conversion:
 
 
 def _trace_rows(path: Path) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    text = read_text(path, "trace")
     try:
-        with open(path, newline="", encoding="utf-8") as f:
+        with io.StringIO(text, newline="") as f:
             reader = csv.DictReader(f)
             missing = [c for c in NEEDED if c not in (reader.fieldnames or ())]
             if missing:
@@ -62,10 +65,8 @@ def _trace_rows(path: Path) -> tuple[np.ndarray, np.ndarray, list[str]]:
                         f"trace {path} line {reader.line_num}: t or ball_* is not a number"
                     ) from None
                 state.append(str(row["state"]))
-    except OSError as e:
-        raise BatterError(f"cannot read trace {path}: {e.strerror or e}") from None
-    except UnicodeDecodeError:
-        raise BatterError(f"trace {path} is not UTF-8 text") from None
+    except csv.Error as e:  # a NUL byte, a field over the csv module's limit
+        raise BatterError(f"trace {path} is not a readable CSV: {e}") from None
     if not t:
         raise BatterError(f"trace {path} has no rows")
     tt, pp = np.array(t), np.array(pos)
@@ -77,10 +78,8 @@ def _trace_rows(path: Path) -> tuple[np.ndarray, np.ndarray, list[str]]:
 def _play(report: Path) -> dict[str, Any]:
     path = report / PLAY_JSON if report.is_dir() else report
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise BatterError(f"cannot read play report {path}: {e.strerror or e}") from None
-    except ValueError as e:
+        data = json.loads(read_text(path, "play report"))
+    except (ValueError, RecursionError) as e:
         raise BatterError(f"play report {path} is damaged: {e}") from None
     if not isinstance(data, dict) or not isinstance(data.get("shots"), list):
         raise BatterError(f"{path} is not a play report's play.json (no shots)")

@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import stat
 from dataclasses import asdict, dataclass, field
 from importlib.resources import files
 from pathlib import Path
@@ -27,6 +25,7 @@ import numpy as np
 
 from batter.base.atomic import write_text
 from batter.base.errors import TableError
+from batter.base.reading import read_bytes
 from batter.strokes.motion import Segment
 from batter.world import tx90l
 from batter.world.model import CONTROL_DT, LINES_X, SCORING_BOX
@@ -350,25 +349,7 @@ def _reject_constant(name: str) -> NoReturn:
 
 def _read(path: Path) -> bytes:
     """The bytes of a regular file, refusing others (a FIFO would block, a device not end)."""
-    try:
-        # O_NONBLOCK: opening a FIFO must not wait for a writer before it can be refused.
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except FileNotFoundError:
-        raise TableError(f"no stroke table at {path}") from None
-    except OSError as e:
-        raise TableError(f"cannot read stroke table {path}: {e.strerror or e}") from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise TableError(f"stroke table {path} is not a regular file")
-        with os.fdopen(fd, "rb", closefd=False) as f:
-            data = f.read(MAX_TABLE_BYTES + 1)
-    except OSError as e:
-        raise TableError(f"cannot read stroke table {path}: {e.strerror or e}") from None
-    finally:
-        os.close(fd)
-    if len(data) > MAX_TABLE_BYTES:
-        raise TableError(f"stroke table {path} is over {MAX_TABLE_BYTES} bytes")
-    return data
+    return read_bytes(path, "stroke table", MAX_TABLE_BYTES, TableError)
 
 
 def load(path: Path) -> StrokeTable:

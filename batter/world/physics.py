@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 
 from batter.base.errors import BatterError
+from batter.base.reading import read_bytes
 from batter.world import tx90l
 from batter.world.contacts import ContactParams, Surface, restitution_of_damping_ratio
 
@@ -307,13 +308,7 @@ def world_from_json(data: object) -> WorldPhysics:
 def read_physics(path: Path) -> PhysicsFile:
     """Read and check a physics file; a BatterError (one line) if it cannot be used."""
     path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)
-    except OSError as e:
-        raise BatterError(f"cannot read physics file {path}: {e.strerror or e}") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise BatterError(f"physics file {path} is larger than {MAX_FILE_BYTES} bytes")
+    raw = read_bytes(path, "physics file", MAX_FILE_BYTES)
 
     def reject(name: str) -> NoReturn:
         raise ValueError(f"{name} is not JSON")
@@ -322,7 +317,7 @@ def read_physics(path: Path) -> PhysicsFile:
         data = json.loads(raw.decode("utf-8"), parse_constant=reject)
         world = world_from_json(data)
         general = _generalizes(data)
-    except (ValueError, RecursionError) as e:
+    except (ValueError, RecursionError, OverflowError) as e:
         raise BatterError(f"malformed physics file {path}: {e}") from None
     except _Bad as e:
         raise BatterError(f"physics file {path}: {e}") from None

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from batter.base.atomic import check_output
 from batter.base.cli import ArgumentParser, add_rollouts, add_seed, run
 from batter.base.errors import BatterError
 from batter.strokes.table import StrokeTable, load, save
@@ -50,6 +51,11 @@ def tables_of(sources: list[Path]) -> list[tuple[Path, StrokeTable]]:
     return found
 
 
+def check_tables_writable(directory: Path, names: list[str]) -> None:
+    """Before any measuring: every table this run writes into ``directory`` can be written."""
+    check_output(directory, "--out", directory=True, inside={f"{n}.json": False for n in names})
+
+
 def show(t: StrokeTable) -> str:
     g = t.crossings[-1]
     return (
@@ -64,8 +70,10 @@ def body(argv: list[str] | None) -> int:
         if a.sources:
             raise BatterError("--hand-tuned measures the report's strokes: give no tables with it")
         noise = get_preset(a.noise or "default").name
+        specs = hand_specs()
+        check_tables_writable(a.out or HAND_DIR, [s.name for s in specs])
         source: dict[str, object] = {"source": "hand-tuned strokes of the report, re-measured"}
-        tables, _ = measure(hand_engine(noise), hand_specs(), noise, a.rollouts, a.seed, source)
+        tables, _ = measure(hand_engine(noise), specs, noise, a.rollouts, a.seed, source)
         for t in tables:
             save(t, (a.out or HAND_DIR) / f"{t.name}.json")
             print(show(t))
@@ -76,6 +84,8 @@ def body(argv: list[str] | None) -> int:
         raise BatterError(f"unknown rest pose {a.rest!r}; choose one of: {', '.join(RESTS)}")
     rest = RESTS[a.rest]
     found = tables_of(a.sources)
+    for d in {a.out or d for d, _ in found}:
+        check_tables_writable(d, [t.name for e, t in found if (a.out or e) == d])
 
     def noise_of(t: StrokeTable) -> str:
         return (

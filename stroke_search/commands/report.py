@@ -35,17 +35,27 @@ def report(argv: list[str] | None) -> int:
     ap = ArgumentParser(prog=PROG, description="Rebuild a report from a run folder.")
     ap.add_argument("run_dir", type=Path, nargs="?")
     ap.add_argument("--shipped", action="store_true", help="the shipped strokes' report")
-    ap.add_argument("--out", type=Path, default=Path("reports/strokes"), help="for --shipped")
-    ap.add_argument("--noise", default="default", help="for --shipped")
+    ap.add_argument(
+        "--out", type=Path, default=None, help="for --shipped (default reports/strokes)"
+    )
+    ap.add_argument("--noise", default=None, help="for --shipped (default default)")
     a = ap.parse_args(argv)
     if a.shipped:
+        if a.run_dir is not None:
+            raise BatterError("give a run folder or --shipped, not both")
         from stroke_search.reports.set_report import build_shipped_report
 
-        print(f"wrote {build_shipped_report(a.out, a.noise)}")
+        out = a.out if a.out is not None else Path("reports/strokes")
+        check_output(out, "--out", directory=True)
+        print(f"wrote {build_shipped_report(out, a.noise or 'default')}")
         return 0
     d: Path | None = a.run_dir
     if d is None:
         raise BatterError("give a run folder, or --shipped")
+    if a.out is not None or a.noise is not None:
+        raise BatterError(
+            "--out and --noise are for --shipped: a run folder's report is rebuilt in the folder"
+        )
     if not d.is_dir():
         raise BatterError(f"{d} is not a directory")
     if (d / "index.html").is_file() and (d / "summary.json").is_file():

@@ -257,6 +257,9 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             jobs.append(Job(folder.resolve(asked, given), folder))
         except ResumeConflict as e:
             raise BatterError(e.describe(FLAGS) + " (--out)") from None
+        folder.check_writable([name], jobs[-1].cfg.top_k)
+    if is_set:  # the set's own folder gathers every target's winner
+        root.check_writable([name for name, _ in targets])
     if is_set and not a.resume and (root.root / "set.json").exists():
         raise BatterError(
             f"{root.root} holds a set already; pass --resume to continue it, or choose another --out"

@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from batter.base.atomic import check_output
 from batter.base.errors import BatterError, StorageError
 from stroke_search.loop.config import SearchConfig, read_config
 from stroke_search.loop.study import JOURNAL_NAME
@@ -98,6 +100,20 @@ class RunFolder:
                 if not p.is_dir():
                     raise StorageError(f"--out {self.root}: {p} is a file")
                 break
+
+    def check_writable(self, targets: Sequence[str] = (), top_k: int = 0) -> None:
+        """Refuse, before any work, a run folder where a file this run writes is a directory
+        or a directory it writes is a file, the winners' tables of ``targets`` and their top
+        ``top_k`` candidates' among them (``stroke_search.loop.search``'s names)."""
+        inside = {
+            p.name: False
+            for p in (self.config, self.journal, self.summary, self.rollouts, self.film)
+        }
+        inside |= {WINNER_PATHS: False, "strokes": True, "top": True, "report": True}
+        for target in targets:
+            inside[f"strokes/search_{target}.json"] = False
+            inside |= {f"top/search_{target}_{k}.json": False for k in range(2, top_k + 1)}
+        check_output(self.root, "--out", directory=True, inside=inside)
 
     def started(self) -> bool:
         """Whether a search has already written here."""

@@ -46,6 +46,12 @@ def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampl
     )
 
 
+def _in_memory(url: str) -> bool:
+    """Whether a SQLite URL names no file: ``sqlite://``, ``sqlite:///``, ``:memory:``."""
+    path = url.split("?", 1)[0].removeprefix("sqlite:").lstrip("/")
+    return path in ("", ":memory:") or "mode=memory" in url
+
+
 def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
     """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
     if url is None:
@@ -67,6 +73,11 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
             raise StorageError(f"journal {path} is not a readable study journal: {e}") from None
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
         raise StorageError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
+    if url.startswith("sqlite:") and _in_memory(url):
+        raise StorageError(
+            f"storage {url!r} is an in-memory SQLite database, gone when the search ends (a "
+            "resume would start again): give a file, sqlite:///PATH"
+        )
     if url.startswith("postgresql"):
         try:
             import psycopg  # noqa: F401  (SQLAlchemy's default driver for postgresql://)

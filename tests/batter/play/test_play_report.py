@@ -254,6 +254,20 @@ def test_ball_lines_clear_the_progress_line_and_quiet_is_quiet(tmp_path, monkeyp
     assert play_main([*args, "--video", str(tmp_path / "v.gif"), "--video-fps", "1"]) == 0
     assert re.fullmatch(r"score: [0-9.]+/100\n", quiet.getvalue()), quiet.getvalue()
     assert (tmp_path / "r" / "index.html").is_file() and (tmp_path / "v.gif").is_file()
+    # What the command checks before the game is what the report writes.
+    from batter.play.play_report import FILES
+
+    assert sorted(p.name for p in (tmp_path / "r").iterdir()) == sorted(FILES)
+
+
+def test_a_report_folder_that_holds_a_directory_where_a_file_goes_is_refused_before_the_game(
+    tmp_path, capsys
+):
+    (tmp_path / "r" / "paths.png").mkdir(parents=True)
+    assert play_main(["--level", "easy", "--quiet", "--report", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "paths.png is a directory" in err[0]
+    assert [p.name for p in (tmp_path / "r").iterdir()] == ["paths.png"]
 
 
 # --- many games --------------------------------------------------------------------------------

@@ -138,9 +138,7 @@ def test_a_fit_says_whether_it_predicts_its_held_out_shots(tmp_path, capsys):
     assert calibrate_main([*args, "--holdout", "search_y-0.35", "--params", "floor_friction"]) == 0
     held = json.loads((out / "physics.json").read_text())["held_out"]
     assert held["read"] > 0
-    worse = (
-        held["y_after"] > held["y_before"] + 0.01 or held["t_after"] > held["t_before"] + 0.02
-    )
+    worse = held["y_after"] > held["y_before"] + 0.01 or held["t_after"] > held["t_before"] + 0.02
     assert held["generalizes"] is (not worse)
     err = capsys.readouterr().err
     assert ("does not generalize" in (out / "report" / "index.html").read_text()) == worse

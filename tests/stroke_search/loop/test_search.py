@@ -127,6 +127,9 @@ def test_sqlite_storage_and_other_samplers(tmp_path):
             "cannot open storage",
         ),
         (["--target", "left", "--storage", "ftp://x"], "not an RDB URL"),
+        (["--target", "left", "--storage", "sqlite:///"], "in-memory"),
+        (["--target", "left", "--storage", "sqlite://"], "in-memory"),
+        (["--target", "left", "--storage", "sqlite:///:memory:"], "in-memory"),
     ],
 )
 def test_bad_input(tmp_path, args, message):
@@ -208,6 +211,35 @@ def test_warm_start_tries_the_given_stroke_first(tmp_path):
         from stroke_search.loop.hand import HAND_DIR
 
         warm_start_params(load(HAND_DIR / "hand_center.json"))
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("direction", "abc"),
+        ("direction", None),
+        ("direction", [1]),
+        ("direction", True),
+        ("direction", 10**400),
+        ("direction", float("inf")),
+        ("direction", 1000.0),
+        ("frames", 12.5),
+        ("frames", True),
+        ("frames", 10**6),
+    ],
+)
+def test_a_warm_start_table_with_bad_search_parameters_is_one_error(key, value):
+    import dataclasses
+
+    from batter.base.errors import BatterError
+    from stroke_search.loop.search import warm_start_params
+
+    table = load(DEFAULT_DIR / "search_center.json")
+    params = {**table.provenance["params"], key: value}
+    bad = dataclasses.replace(table, provenance={**table.provenance, "params": params})
+    with pytest.raises(BatterError) as e:
+        warm_start_params(bad)
+    assert key in str(e.value) and "\n" not in str(e.value)
 
 
 def test_targets():

@@ -1,0 +1,61 @@
+"""Reading an input file whole, safely: a regular file of bounded size, or one clear error.
+
+A user may name anything as an input: a FIFO (opening it would wait for a writer forever), a
+device (``/dev/zero`` never ends), a directory, a file of gigabytes. Every input reader goes
+through ``read_bytes`` so that each of these is one line, not a hang or an exhausted memory.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+from batter.base.errors import BatterError
+
+MAX_INPUT_BYTES = 64 * 1024 * 1024
+"""Largest input file read whole (bytes): a 40 s trace at 50 Hz is about 0.5 MB."""
+
+
+def read_bytes(
+    path: Path | str,
+    what: str,
+    limit: int = MAX_INPUT_BYTES,
+    error: type[BatterError] = BatterError,
+) -> bytes:
+    """The bytes of the regular file ``path`` (``what`` names it in errors, e.g. "trace"),
+    at most ``limit`` of them; ``error`` (a BatterError) if it is missing, not a regular
+    file, unreadable or larger."""
+    path = Path(path)
+    try:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer before it can be refused.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise error(f"no {what} at {path}") from None
+    except OSError as e:
+        raise error(f"cannot read {what} {path}: {e.strerror or e}") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise error(f"{what} {path} is not a regular file")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            data = f.read(limit + 1)
+    except OSError as e:
+        raise error(f"cannot read {what} {path}: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+    if len(data) > limit:
+        raise error(f"{what} {path} is over {limit} bytes")
+    return data
+
+
+def read_text(
+    path: Path | str,
+    what: str,
+    limit: int = MAX_INPUT_BYTES,
+    error: type[BatterError] = BatterError,
+) -> str:
+    """``read_bytes`` decoded as UTF-8, or ``error`` if it is not UTF-8 text."""
+    try:
+        return read_bytes(path, what, limit, error).decode("utf-8")
+    except UnicodeDecodeError:
+        raise error(f"{what} {path} is not UTF-8 text") from None
