@@ -55,7 +55,10 @@ def parser() -> ArgumentParser:
     ap = ArgumentParser(prog=PROG, description="Play one game of Event C: Robot Batter.")
     ap.add_argument("--level", help=f"one of {', '.join(LEVEL_NAMES)} (needed but with --replay)")
     ap.add_argument(
-        "--seed", type=seed_int, default=0, help="game seed (goalie phases, camera noise)"
+        "--seed",
+        type=seed_int,
+        default=None,
+        help="game seed (goalie phases, camera noise; default 0)",
     )
     ap.add_argument(
         "--seeds",
@@ -184,6 +187,10 @@ def video_options(a: argparse.Namespace, replay: bool = False) -> VideoOptions |
 
 def play(argv: list[str] | None = None) -> int:
     a = parser().parse_args(argv)
+    if a.seed is not None and a.seeds is not None:
+        raise BatterError("--seed plays one game and --seeds many: give one of them")
+    if a.seed is None:
+        a.seed = 0
     if a.replay is not None:
         return play_replay(a)
     if a.level is None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import statistics
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -140,7 +141,7 @@ def table_lines(rows: list[GameRow]) -> list[str]:
         )
     scores = [r.score for r in rows]
     firsts = sorted(r.first_shot for r in rows if math.isfinite(r.first_shot))
-    median = firsts[len(firsts) // 2] if firsts else math.nan
+    median = statistics.median(firsts) if firsts else math.nan
     out.append(
         f"{len(rows)} games: mean {format_score(sum(scores) / len(scores))}, min "
         f"{format_score(min(scores))}, max {format_score(max(scores))}; goals "

@@ -32,7 +32,7 @@ import numpy as np
 from batter.base.errors import BatterError
 from batter.base.reading import read_text
 from batter.play.observations import Shot
-from batter.strokes.table import StrokeTable
+from batter.strokes.table import NAME_PATTERN, StrokeTable
 from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_X
 
 NEEDED = ("t", "ball_x", "ball_y", "ball_z", "state")
@@ -132,7 +132,11 @@ def convert(
                 "are they of the same game?"
             )
         n, log = match[0]
-        stroke = str(log.get("stroke", ""))
+        stroke = log.get("stroke")
+        if not isinstance(stroke, str) or not NAME_PATTERN.fullmatch(stroke):
+            raise BatterError(
+                f"play report shot {n} names no stroke table (stroke {json.dumps(stroke)[:40]})"
+            )
         name = f"{prefix}{n}"
         if not log.get("swung", True):
             skipped.append(f"{name}: the robot gave the shot up before its swing")

@@ -372,6 +372,8 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
     """Every stroke table (``*.json``) directly in ``directory``, sorted by name."""
     d = Path(directory)
     if not d.is_dir():
+        if d.exists():
+            raise TableError(f"{d} is not a directory of stroke tables")
         raise TableError(f"stroke directory {d} does not exist")
     tables = [load(p) for p in sorted(d.glob("*.json"))]
     if not tables:

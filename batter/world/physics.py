@@ -233,11 +233,18 @@ def _fail(why: str) -> NoReturn:
 
 
 def _num(v: object, what: str, lo: float = -math.inf, hi: float = math.inf) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(float(v)):
+    if isinstance(v, bool) or not isinstance(v, int | float) or not _finite(v):
         _fail(f"{what} must be a finite number, not {json.dumps(v)[:40]}")
     if not lo <= float(v) <= hi:
         _fail(f"{what} {v} is outside {lo:g}..{hi:g}")
     return float(v)
+
+
+def _finite(v: int | float) -> bool:
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:  # an integer of hundreds of digits
+        return False
 
 
 def _obj(v: object, what: str) -> dict[str, Any]:
@@ -266,10 +273,10 @@ def _contacts(data: object) -> ContactParams:
             )
     for name, lo, hi in (
         ("rolling", 0.0, 0.1),
-        ("ball_margin", 0.0, 0.05),
-        ("robot_margin", 0.0, 0.05),
+        ("ball_margin", 0.0, 0.01),
+        ("robot_margin", 0.0, 0.01),
         ("stiffness", 100.0, 1e7),
-        ("friction_timeconst", 1e-4, 1.0),
+        ("friction_timeconst", 0.002, 0.1),
     ):
         if name in d:
             kw[name] = _num(d[name], f"world.contacts.{name}", lo, hi)
@@ -281,8 +288,9 @@ def world_from_json(data: object) -> WorldPhysics:
     d = _obj(data, "the file")
     if d.get("format") != FORMAT:
         _fail(f"it is not a physics file (format is not {FORMAT!r})")
-    if d.get("version") != VERSION:
-        _fail(f"version {d.get('version')!r} is not {VERSION}")
+    version = d.get("version")
+    if type(version) is not int or version != VERSION:
+        _fail(f"version {version!r} is not {VERSION}")
     w = _obj(d.get("world"), "world")
     contacts = _contacts(w.get("contacts", {}))
     servo = _num(w.get("servo_gain", 1.0), "world.servo_gain", 0.01, 100.0)
@@ -296,6 +304,15 @@ def world_from_json(data: object) -> WorldPhysics:
         if e.get("sigma") is not None:
             sigma.append((name, _num(e["sigma"], f"parameters.{name}.sigma", 0.0)))
     world = WorldPhysics(contacts, servo, tuple(sigma))
+    for name, spec in PARAMETERS.items():
+        # What batter-calibrate can fit is what the contact model holds stably at 2 ms (a
+        # restitution under 0.136 is over-damped, a stiffness over 60 000 too stiff there).
+        v = spec.get(world)
+        if not spec.lo <= v <= spec.hi:
+            _fail(
+                f"its world's {name} {v:g} is outside {spec.lo:g}..{spec.hi:g}, the range "
+                "the contact model and batter-calibrate hold"
+            )
     for name, entry in d.get("parameters", {}).items():
         value = entry.get("value")
         if value is not None and abs(PARAMETERS[name].get(world) - _num(value, name)) > 1e-9 * max(

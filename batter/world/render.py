@@ -63,7 +63,7 @@ def check_camera(name: str) -> str:
 
 def parse_size(text: str) -> tuple[int, int]:
     """``WxH`` (px) as (height, width), each MIN_SIDE..MAX_SIDE."""
-    m = re.fullmatch(r"\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*", text)
+    m = re.fullmatch(r"\s*(\d{1,9})\s*[xX]\s*(\d{1,9})\s*", text)
     if not m:
         raise BatterError(f"frame size {text!r} must be WIDTHxHEIGHT in pixels, e.g. 640x480")
     w, h = int(m.group(1)), int(m.group(2))

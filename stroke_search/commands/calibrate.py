@@ -263,6 +263,8 @@ def synth_cmd(argv: list[str]) -> int:
         name, sep, value = item.partition("=")
         if not sep:
             raise BatterError(f"--set {item!r} must be NAME=VALUE")
+        if name.strip() in changes:
+            raise BatterError(f"--set {name.strip()} is given twice")
         try:
             changes[name.strip()] = finite_float(value)
         except argparse.ArgumentTypeError as e:

@@ -34,7 +34,9 @@ class Camera:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.rate_hz <= MAX_RATE_HZ:
-            raise BatterError(f"camera rate {self.rate_hz} Hz must be within 0..{MAX_RATE_HZ}")
+            raise BatterError(
+                f"camera rate {self.rate_hz} Hz must be over 0 and at most {MAX_RATE_HZ}"
+            )
         if not 0.0 <= self.noise <= 1.0:
             raise BatterError(f"camera noise {self.noise} m must be within 0..1")
 

@@ -25,6 +25,9 @@ def run_cli(*args):
         ["--level", "hard", "--seed", "x"],
         ["--level", "hard", "--trace", "/nonexistent/dir/t.csv"],
         ["--level", "hard", "--strokes", "/nonexistent"],
+        ["--level", "hard", "--seed", "1", "--seeds", "0:2"],
+        ["--level", "hard", "--video", "v.gif", "--video-size", "100000x100000"],
+        ["--level", "hard", "--physics", "/dev/zero"],
         [],
     ],
 )

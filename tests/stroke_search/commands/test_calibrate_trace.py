@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from helpers import ROOT
 
+from batter.base.errors import BatterError
 from batter.play.observations import read_observations
 from batter.play.trace_shots import convert
 from batter.strokes.table import DEFAULT_DIR, load_dir
@@ -99,8 +100,8 @@ def _code(args: list[str]) -> int:
 @pytest.mark.parametrize(
     "args, why",
     [
-        (["missing.csv", "--strokes", "strokes"], "cannot read observations"),
-        (["convert", "missing.csv", "--report", ".", "--out", "o.csv"], "cannot read trace"),
+        (["missing.csv", "--strokes", "strokes"], "no observations at"),
+        (["convert", "missing.csv", "--report", ".", "--out", "o.csv"], "no trace at"),
         (
             ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--set", "spin=1"],
             "unknown parameter",
@@ -109,7 +110,14 @@ def _code(args: list[str]) -> int:
             ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--set", "rolling=1"],
             "outside its bounds",
         ),
-        (["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--rate", "0"], "camera rate"),
+        (["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--rate", "0"], "over 0"),
+        (
+            ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv"]
+            + ["--set", "servo_gain=1", "--set", "servo_gain=2"],
+            "given twice",
+        ),
+        (["obs.csv", "--strokes", "obs.csv"], "is not a directory of stroke tables"),
+        (["/dev/zero", "--strokes", str(DEFAULT_DIR)], "not a regular file"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--params", "bat_spin"], "unknown parameter"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--holdout", "nothing"], "no shots of nothing"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--trials", "2"], "outside 8.."),
@@ -143,3 +151,12 @@ def test_a_fit_says_whether_it_predicts_its_held_out_shots(tmp_path, capsys):
     err = capsys.readouterr().err
     assert ("does not generalize" in (out / "report" / "index.html").read_text()) == worse
     assert ("warning: the calibrated world predicts the held-out shots worse" in err) == worse
+
+
+def test_a_play_report_whose_shot_names_no_stroke_is_refused(game, tmp_path):
+    play = json.loads((game / "report" / "play.json").read_text())
+    swung = next(s for s in play["shots"] if s["swung"])
+    swung["stroke"] = 5
+    (tmp_path / "play.json").write_text(json.dumps(play))
+    with pytest.raises(BatterError, match="names no stroke table"):
+        convert(game / "trace.csv", tmp_path / "play.json", None)
