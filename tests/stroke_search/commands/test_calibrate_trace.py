@@ -112,8 +112,10 @@ def _code(args: list[str]) -> int:
         ),
         (["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--rate", "0"], "over 0"),
         (
-            ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv"]
-            + ["--set", "servo_gain=1", "--set", "servo_gain=2"],
+            [
+                *("synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv"),
+                *("--set", "servo_gain=1", "--set", "servo_gain=2"),
+            ],
             "given twice",
         ),
         (["obs.csv", "--strokes", "obs.csv"], "is not a directory of stroke tables"),
