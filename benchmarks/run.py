@@ -1,6 +1,6 @@
 """Performance figures, one ``name: value unit`` line each.
 
-    python benchmarks/run.py [--only world,robot,rollout,engine,ik,report,search,challenges,pruning]
+    python benchmarks/run.py [--only world,robot,rollout,engine,ik,report,search,challenges,pruning,budget]
 
 Machines here are shared and noisy, so every rate comes with a baseline measured in the same
 run: raw ``mj_step`` throughput of the same model.
@@ -303,6 +303,62 @@ def bench_report() -> None:
         emit("search_report_build", time.perf_counter() - t, "s")
 
 
+def bench_budget() -> None:
+    """Where the CPU of the default search goes: `batter-search --target left --trials 500`
+    as a user runs it, its wall and CPU time, and the CPU its physics needs at the per-step
+    costs of its two models measured in the same run. CPU over two cores bounds its wall
+    time from below, however well its work were spread."""
+    import json
+    import resource
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    from stroke_search.engine.rollout import RolloutEngine
+
+    def per_step(m: mujoco.MjModel, d: mujoco.MjData, n: int = 20000) -> float:
+        t = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        return (time.perf_counter() - t) / n
+
+    emit("mj_step_rate", best_of(3, mj_step_rate), "steps/s")
+    eng = RolloutEngine()
+    d = mujoco.MjData(eng.model)
+    mujoco.mj_setState(eng.model, d, eng.snapshot, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    bd = mujoco.MjData(eng.ball_model)
+    bd.qpos[:3] = (0.5, 0.0, 0.075)
+    bd.qvel[0] = 2.0
+    arm = min(per_step(eng.model, d) for _ in range(3))
+    ball = min(per_step(eng.ball_model, bd) for _ in range(3))
+    emit("arm_model_step", arm * 1e6, "us")
+    emit("ball_only_model_step", ball * 1e6, "us")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "left"
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t = time.perf_counter()
+        subprocess.run(
+            [
+                *(sys.executable, "-m", "stroke_search", "--target", "left"),
+                *("--trials", "500", "--out", str(out), "--quiet"),
+            ],
+            check=True,
+            capture_output=True,
+        )
+        wall = time.perf_counter() - t
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        summary = json.loads((out / "summary.json").read_text())
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    steps, ball_steps = summary["stats"]["physics_steps"], summary["stats"]["ball_only_steps"]
+    physics = (steps - ball_steps) * arm + ball_steps * ball
+    emit("search_cli_wall", wall, "s")
+    emit("search_cli_cpu", cpu, "core-s")
+    emit("search_cli_cpu_over_two_cores", cpu / 2, "s")
+    emit("search_cli_physics_cpu_at_mj_step_cost", physics, "core-s")
+    emit("search_cli_physics_share_of_cpu", physics / cpu, "ratio")
+    emit("mj_step_rate", best_of(3, mj_step_rate), "steps/s")
+
+
 BENCHES: dict[str, Callable[[], None]] = {
     "world": bench_world,
     "robot": bench_robot,
@@ -313,6 +369,7 @@ BENCHES: dict[str, Callable[[], None]] = {
     "search": bench_search,
     "challenges": bench_challenges,
     "pruning": bench_pruning,
+    "budget": bench_budget,
 }
 
 
