@@ -163,6 +163,34 @@ def test_a_set_in_one_command(tmp_path):
     page = (out / "report" / "index.html").read_text()
     assert "this set" in page and "shipped" in page and "hand-tuned" in page
     assert page.index("Verdict: ") < page.index("Every stroke")  # the verdicts first
+    # One target's study from other rollout rules: the set's resume is refused before any
+    # target runs again, in one line, writing nothing.
+    _stamp(out / "y-0.35", 1)
+    before = digest(out)
+    r = subprocess.run(
+        search_cmd("--out", str(out), "--resume", "--trials", "12"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "rollout rules" in r.stderr
+    assert digest(out) == before
+
+
+def _stamp(run, rules):
+    """Mark a run folder's study as measured under ``rules``, as another version would."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    from stroke_search.loop.study import RULES_ATTR
+
+    storage = JournalStorage(JournalFileBackend(str(run / "study.journal")))
+    (summary,) = optuna.get_all_study_summaries(storage)
+    storage.set_study_user_attr(
+        storage.get_study_id_from_name(summary.study_name), RULES_ATTR, rules
+    )
 
 
 def test_a_search_with_nothing_playable_writes_no_table(tmp_path, monkeypatch, capsys):

@@ -203,9 +203,10 @@ def play(argv: list[str] | None = None) -> int:
     if a.video is not None:
         check_output(a.video, "--video", formats=VIDEO_WRITERS)
     if a.report is not None:
-        from batter.play.play_report import FILES
+        from batter.play import games_report, play_report
 
-        check_output(a.report, "--report", directory=True, inside=dict.fromkeys(FILES, False))
+        files = games_report.FILES if a.seeds is not None else play_report.FILES
+        check_output(a.report, "--report", directory=True, inside=dict.fromkeys(files, False))
     sources = [str(p) for p in (a.strokes or [default_dir(get_challenge(a.challenge).strokes)])]
     stroke_set = load_set([Path(s) for s in sources])
     physics = read_physics(a.physics) if a.physics is not None else None

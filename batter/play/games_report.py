@@ -38,6 +38,10 @@ class GamesFigure:
     """Outcome -> balls per game, in the order of ``seeds``."""
 
 
+FILES = ("games.png", "games.json", "index.html")
+"""What a many-games report folder holds (a test holds the report to it)."""
+
+
 def games_figure(rows: list[GameRow]) -> GamesFigure:
     return GamesFigure(
         tuple(r.seed for r in rows),

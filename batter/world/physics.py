@@ -308,7 +308,7 @@ def world_from_json(data: object) -> WorldPhysics:
         # What batter-calibrate can fit is what the contact model holds stably at 2 ms (a
         # restitution under 0.136 is over-damped, a stiffness over 60 000 too stiff there).
         v = spec.get(world)
-        if not spec.lo <= v <= spec.hi:
+        if not spec.lo * (1 - 1e-9) <= v <= spec.hi * (1 + 1e-9):  # rounding of a fit's bound
             _fail(
                 f"its world's {name} {v:g} is outside {spec.lo:g}..{spec.hi:g}, the range "
                 "the contact model and batter-calibrate hold"

@@ -258,6 +258,13 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         except ResumeConflict as e:
             raise BatterError(e.describe(FLAGS) + " (--out)") from None
         folder.check_writable([name], jobs[-1].cfg.top_k)
+        cfg = jobs[-1].cfg
+        if cfg.resume:  # a study of other rollout rules is refused before any target runs
+            peek_rules(cfg.storage, folder.root, cfg.study_name, RULES)
+        if cfg.physics is not None and physics is None:  # a resume runs in its own file
+            said = read_physics(Path(cfg.physics)).caveat()
+            if said and said not in notes:
+                notes.append(said)
     if is_set:  # the set's own folder gathers every target's winner
         root.check_writable([name for name, _ in targets])
     if is_set and not a.resume and (root.root / "set.json").exists():
@@ -310,8 +317,6 @@ class Outcome:
 
 def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     cfg = job.cfg
-    if cfg.resume:
-        peek_rules(cfg.storage, job.folder.root, cfg.study_name, RULES)
     if cfg.resume and job.folder.config.is_file() and not quiet:
         print(f"{label}resuming study {cfg.study_name} in {job.folder.root}", file=sys.stderr)
     write_json(job.folder.config, cfg.to_json())

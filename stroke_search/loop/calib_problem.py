@@ -45,8 +45,11 @@ def from_unit(name: str, u: float) -> float:
     p = PARAMETERS[name]
     u = min(max(float(u), 0.0), 1.0)
     if p.log:
-        return float(math.exp(math.log(p.lo) + u * (math.log(p.hi) - math.log(p.lo))))
-    return p.lo + u * (p.hi - p.lo)
+        v = math.exp(math.log(p.lo) + u * (math.log(p.hi) - math.log(p.lo)))
+    else:
+        v = p.lo + u * (p.hi - p.lo)
+    # exp(log) rounds: at u = 1 it lands an ulp past hi, outside what a physics file may hold.
+    return float(min(max(v, p.lo), p.hi))
 
 
 def unit_scale(name: str, value: float) -> float:

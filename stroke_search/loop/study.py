@@ -47,12 +47,21 @@ def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampl
 
 
 def _in_memory(url: str) -> bool:
-    """Whether a SQLite URL names no file: ``sqlite://``, ``sqlite:///``, ``:memory:``."""
-    path = url.split("?", 1)[0].removeprefix("sqlite:").lstrip("/")
-    return path in ("", ":memory:") or "mode=memory" in url
+    """Whether a SQLite URL names no file: ``sqlite://``, ``sqlite:///``, ``:memory:``, or an
+    SQLite URI of one (``file::memory:``, ``mode=memory``)."""
+    path, _, query = url.partition("?")
+    path = path.removeprefix("sqlite:").lstrip("/")
+    uri = path.startswith("file:")
+    return (
+        path in ("", ":memory:")
+        or (uri and path.removeprefix("file:").startswith(":memory:"))
+        or "mode=memory" in query.split("&")
+    )
 
 
-def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
+def open_storage(
+    url: str | None, run_dir: Path, repair: bool = True
+) -> optuna.storages.BaseStorage:
     """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
     if url is None:
         from optuna.storages.journal import JournalFileBackend
@@ -62,7 +71,8 @@ def open_storage(url: str | None, run_dir: Path) -> optuna.storages.BaseStorage:
         path = run_dir / JOURNAL_NAME
         try:
             run_dir.mkdir(parents=True, exist_ok=True)
-            cut = repair_journal(path)  # a worker killed mid-append leaves a torn last line
+            # A worker killed mid-append leaves a torn last line.
+            cut = repair_journal(path) if repair else 0
             if cut:
                 print(f"note: cut {cut} damaged lines off the end of {path}", file=sys.stderr)
             backend = JournalFileBackend(str(path))
@@ -125,11 +135,11 @@ def peek_rules(url: str | None, run_dir: Path, name: str, rules: int) -> None:
     config, a study it must refuse is refused."""
     if url is None and not (run_dir / JOURNAL_NAME).is_file():
         return  # nothing to resume: the study will be new
-    storage = open_storage(url, run_dir)
     try:
+        storage = open_storage(url, run_dir, repair=False)
         study = optuna.load_study(study_name=name, storage=storage)
-    except KeyError:
-        return
+    except (KeyError, StorageError):
+        return  # nothing to peek at yet, or a torn journal: the search itself says
     check_rules(study, rules, stamp=False)
 
 

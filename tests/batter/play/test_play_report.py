@@ -288,3 +288,7 @@ def test_the_games_figure_stacks_each_games_balls_by_outcome(tmp_path):
     spec = GameSpec("hard", "final", 0, ("strokes",), get_challenge("none"))
     page = build_games_report(tmp_path, spec, rows)
     assert "never" in page.read_text() and rebuild_games_report(tmp_path) == page
+    # What batter-play --seeds --report checks before its games is what the report writes.
+    from batter.play.games_report import FILES
+
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(FILES)
