@@ -36,7 +36,7 @@ from stroke_search.loop.search import (
     with_verdict,
     write_outputs,
 )
-from stroke_search.loop.study import open_storage, peek_rules
+from stroke_search.loop.study import open_storage, peek_study
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
 from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
@@ -259,8 +259,8 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             raise BatterError(e.describe(FLAGS) + " (--out)") from None
         folder.check_writable([name], jobs[-1].cfg.top_k)
         cfg = jobs[-1].cfg
-        if cfg.resume:  # a study of other rollout rules is refused before any target runs
-            peek_rules(cfg.storage, folder.root, cfg.study_name, RULES)
+        # A study that cannot be continued or begun is refused before any target runs.
+        peek_study(cfg.storage, folder.root, cfg.study_name, RULES, cfg.resume)
         if cfg.physics is not None and physics is None:  # a resume runs in its own file
             said = read_physics(Path(cfg.physics)).caveat()
             if said and said not in notes:

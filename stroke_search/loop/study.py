@@ -130,16 +130,26 @@ def check_rules(study: optuna.Study, rules: int, stamp: bool = True) -> None:
         )
 
 
-def peek_rules(url: str | None, run_dir: Path, name: str, rules: int) -> None:
-    """``check_rules`` on a study to be resumed, writing nothing: before a resume writes its
-    config, a study it must refuse is refused."""
+def peek_study(url: str | None, run_dir: Path, name: str, rules: int, resume: bool) -> None:
+    """Before a search writes anything: a storage that cannot be opened, a new study whose
+    name the storage holds already, and a resumed study begun under other rollout rules
+    (``check_rules``) are refused, and nothing is written to the study."""
     if url is None and not (run_dir / JOURNAL_NAME).is_file():
-        return  # nothing to resume: the study will be new
+        return  # a new journal: its folder was checked (``RunFolder.resolve``)
     try:
         storage = open_storage(url, run_dir, repair=False)
+    except StorageError:
+        if url is None:
+            return  # a torn journal: the search repairs it, then checks again
+        raise
+    try:
         study = optuna.load_study(study_name=name, storage=storage)
-    except (KeyError, StorageError):
-        return  # nothing to peek at yet, or a torn journal: the search itself says
+    except KeyError:
+        return  # the study will be new
+    if not resume:
+        raise StorageError(
+            f"study {name!r} already exists in this storage; pass --resume to continue it"
+        )
     check_rules(study, rules, stamp=False)
 
 

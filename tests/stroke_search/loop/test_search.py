@@ -145,6 +145,22 @@ def test_bad_input(tmp_path, args, message):
         and len(r.stderr.strip().splitlines()) == 1
         and "Traceback" not in r.stderr
     )
+    assert not (tmp_path / "o").exists()  # refused before anything is written
+
+
+def test_a_new_run_naming_a_study_its_storage_holds_is_refused_before_writing(tmp_path):
+    url = f"sqlite:///{tmp_path / 's.db'}"
+    args = ["--target", "left", *TINY_SEARCH, "--storage", url]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    r = subprocess.run(
+        search_cmd(*args, "--out", str(tmp_path / "b")),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2 and "already exists" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "b").exists()
 
 
 def test_a_target_no_stroke_reaches_is_one_clear_error(tmp_path, monkeypatch, capsys):
