@@ -117,32 +117,13 @@ def test_resume_refuses_conflicts_writing_nothing_and_continues_matching_ones(ti
 @pytest.mark.slow
 @pytest.mark.parametrize("stamp", [1, None])
 def test_resume_refuses_a_study_measured_under_other_rollout_rules(tiny_run, tmp_path, stamp):
-    import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
-
     from stroke_search.engine.rollout import RULES
-    from stroke_search.loop.study import RULES_ATTR
 
     run = tmp_path / "left"
     shutil.copytree(tiny_run, run)
-    storage = JournalStorage(JournalFileBackend(str(run / "study.journal")))
-    (summary,) = optuna.get_all_study_summaries(storage)
-    assert summary.user_attrs[RULES_ATTR] == RULES  # a new study is stamped
-    study_id = storage.get_study_id_from_name(summary.study_name)
     # As a study from another version would read: other rules, or none recorded.
-    storage.set_study_user_attr(study_id, RULES_ATTR, stamp)
-    before = digest(run)
-    r = subprocess.run(
-        search_cmd("--out", str(run), "--resume", "--trials", "12"),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert r.returncode == 2, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1 and "rollout rules" in r.stderr
-    assert "Traceback" not in r.stderr
-    assert digest(run) == before
+    assert _stamp(run, stamp) == RULES  # a new study is stamped
+    _assert_resume_refused(run)
 
 
 @pytest.mark.slow
@@ -166,20 +147,12 @@ def test_a_set_in_one_command(tmp_path):
     # One target's study from other rollout rules: the set's resume is refused before any
     # target runs again, in one line, writing nothing.
     _stamp(out / "y-0.35", 1)
-    before = digest(out)
-    r = subprocess.run(
-        search_cmd("--out", str(out), "--resume", "--trials", "12"),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert r.returncode == 2, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1 and "rollout rules" in r.stderr
-    assert digest(out) == before
+    _assert_resume_refused(out)
 
 
 def _stamp(run, rules):
-    """Mark a run folder's study as measured under ``rules``, as another version would."""
+    """Mark a run folder's study as measured under ``rules``, as another version would;
+    returns the rules it was stamped with before."""
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
@@ -191,6 +164,22 @@ def _stamp(run, rules):
     storage.set_study_user_attr(
         storage.get_study_id_from_name(summary.study_name), RULES_ATTR, rules
     )
+    return summary.user_attrs.get(RULES_ATTR)
+
+
+def _assert_resume_refused(folder):
+    """A resume of ``folder`` is one line naming the rollout rules, exit 2, nothing written."""
+    before = digest(folder)
+    r = subprocess.run(
+        search_cmd("--out", str(folder), "--resume", "--trials", "12"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "rollout rules" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert digest(folder) == before
 
 
 def test_a_search_with_nothing_playable_writes_no_table(tmp_path, monkeypatch, capsys):

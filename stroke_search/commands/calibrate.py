@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 from batter.base.atomic import check_output
 from batter.base.cli import ArgumentParser, add_seed, bounded_int, finite_float, run
 from batter.base.errors import BatterError
-from batter.base.reading import read_bytes
+from batter.base.reading import read_text
 from batter.play.observations import parse_observations, write_observations
 from batter.strokes.table import StrokeTable, load_dir
 from batter.world.physics import PARAMETERS
@@ -159,12 +159,9 @@ def fit(argv: list[str]) -> int:
     jitter = _jitter(a.jitter)
     out: Path = a.out or Path("runs") / f"calibrate-{a.observations.stem}"
     check_output(out, "--out", directory=True)
-    # The bytes hashed are the bytes fitted: read once, before the fit.
-    observed = read_bytes(a.observations, "observations")
-    try:
-        shots = parse_observations(observed.decode("utf-8"), str(a.observations))
-    except UnicodeDecodeError:
-        raise BatterError(f"observations {a.observations} are not UTF-8 text") from None
+    # Read once, before the fit: the bytes hashed are the bytes fitted (UTF-8 round-trips).
+    observed = read_text(a.observations, "observations")
+    shots = parse_observations(observed, str(a.observations))
     tables = {t.name: t for t in load_dir(a.strokes)}
     missing = sorted({s.stroke for s in shots} - set(tables))
     if missing:
@@ -187,7 +184,7 @@ def fit(argv: list[str]) -> int:
     c, summary = r.calibration, r.summary
     info = {
         "observations": str(a.observations),
-        "observations_sha256": hashlib.sha256(observed).hexdigest(),
+        "observations_sha256": hashlib.sha256(observed.encode("utf-8")).hexdigest(),
         "strokes": str(a.strokes),
         "fitted_strokes": fit_strokes,
         "held_out_strokes": sorted({s.stroke for s in shots if s.name in held}),

@@ -84,8 +84,11 @@ def body(argv: list[str] | None) -> int:
         raise BatterError(f"unknown rest pose {a.rest!r}; choose one of: {', '.join(RESTS)}")
     rest = RESTS[a.rest]
     found = tables_of(a.sources)
-    for d in {a.out or d for d, _ in found}:
-        check_tables_writable(d, [t.name for e, t in found if (a.out or e) == d])
+    into: dict[Path, list[str]] = {}
+    for d, t in found:
+        into.setdefault(a.out or d, []).append(t.name)
+    for d, names in into.items():
+        check_tables_writable(d, names)
 
     def noise_of(t: StrokeTable) -> str:
         return (

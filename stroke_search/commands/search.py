@@ -230,8 +230,6 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
     jobs: list[Job] = []
     notes: list[str] = []
     physics = read_physics(a.physics) if a.physics is not None else None
-    if physics is not None and physics.caveat():
-        print(f"{PROG}: note: {physics.caveat()}", file=sys.stderr)
     for name, y in targets:
         folder = root.sub(name) if is_set else root
         sources, named = warm_sources(a, settings["noise"])
@@ -261,8 +259,8 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         cfg = jobs[-1].cfg
         # A study that cannot be continued or begun is refused before any target runs.
         peek_study(cfg.storage, folder.root, cfg.study_name, RULES, cfg.resume)
-        if cfg.physics is not None and physics is None:  # a resume runs in its own file
-            said = read_physics(Path(cfg.physics)).caveat()
+        if cfg.physics is not None:  # given now, or a resume's own (its config's)
+            said = (physics or read_physics(Path(cfg.physics))).caveat()
             if said and said not in notes:
                 notes.append(said)
     if is_set:  # the set's own folder gathers every target's winner

@@ -68,7 +68,7 @@ RULES = 2
 change that leaves them the same bit for bit keeps it). A study's trials compare only under one
 version: a search refuses to resume a study begun under another (``study.check_rules``).
 1: studies from before the version was recorded; 2: the time limit counts from each rollout's
-swing, a rollout's first event ends it, and a rolling ball's path is closed in form."""
+swing, a rollout's first event ends it, and a rolling ball's path is written in closed form."""
 GROUND_CHUNK = 10
 """Physics steps per chunk of the first phase on uneven ground: the slope then starts at most
 20 ms after the ball leaves its pad (about 1 mm of drift at the goal per degree)."""
@@ -192,8 +192,8 @@ class RolloutEngine:
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
+        # Per perturbation, the gravity the ball feels once alone (a slope's, off the pad).
         gravity = np.array([bm.opt.gravity for bm in ball_models])
-        """Per perturbation, the gravity the ball feels once alone (a slope's, off the pad)."""
         reach = [
             arm_reach.setpoint_reach(self.model, prog, sub, horizon, SHOULDER) for prog in programs
         ]
