@@ -40,13 +40,13 @@ from stroke_search.loop.calib_file import physics_json, write_physics
 from stroke_search.loop.calib_fit import FitSettings
 from stroke_search.loop.calib_report import build_report
 from stroke_search.loop.calib_run import run_calibration, split_holdout
-from stroke_search.loop.synthetic import Camera, changed_world, synthetic_shots
+from stroke_search.loop.synthetic import Camera, changed_world, launch_ratio, synthetic_shots
 
 FIT = ("search_center", "search_right", "search_y+0.35")
 HELD = ("search_y+0.80", "search_y-0.35", "search_y-0.80")
 WORLDS = {
-    "slow": ({"bat_restitution": 0.15, "servo_gain": 0.2}, 50.0, "0.6x off the bat"),
-    "fast": ({"bat_restitution": 0.95}, 10.0, "1.25x off the bat"),
+    "slow": ({"bat_restitution": 0.15, "servo_gain": 0.2}, 50.0, "a dead bat, a lagging servo"),
+    "fast": ({"bat_restitution": 0.95}, 10.0, "the liveliest bat"),
     "floor": (
         {"floor_friction": PARAMETERS["floor_friction"].nominal / 2},
         50.0,
@@ -59,12 +59,13 @@ WORLDS = {
 def worlds(out: Path, trials: int) -> None:
     tables = {t.name: t for t in load_dir(DEFAULT_DIR)}
     rows = [
-        "| world | camera | changed | fitted (± sigma) | held-out y error, ours -> fitted | "
-        "held-out time error, ours -> fitted | fit RMS, ours -> fitted | s |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| world | off the bat | camera | changed | fitted (± sigma) | held-out y error, ours -> "
+        "fitted | held-out time error, ours -> fitted | fit RMS, ours -> fitted | s |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, (changes, rate, label) in WORLDS.items():
         world = changed_world(changes)
+        ratio = launch_ratio(world, [tables[n] for n in FIT + HELD])
         shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), 7)
         held = split_holdout(shots, ",".join(HELD))
         r = run_calibration(shots, tables, tuple(PARAMETERS), held, FitSettings(trials=trials))
@@ -79,7 +80,7 @@ def worlds(out: Path, trials: int) -> None:
         others = [p for p in c.parameters if p.name not in changes]
         within = sum(abs(p.estimate - p.nominal) <= 2 * p.sigma for p in others)
         rows.append(
-            f"| {label} | {rate:.0f} Hz | {', '.join(changes)} | {fitted}; the other "
+            f"| {label} | {ratio:.2f}x | {rate:.0f} Hz | {', '.join(changes)} | {fitted}; the other "
             f"{len(others)} within 2 sigma of ours: {within} | {s.y_before * 100:.1f} -> "
             f"{s.y_after * 100:.1f} cm (worst {s.y_worst_after * 100:.1f}) | {s.t_before:.3f} -> "
             f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {c.nominal.rms_m * 100:.1f} -> "

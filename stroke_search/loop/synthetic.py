@@ -17,7 +17,7 @@ from batter.base.errors import BatterError
 from batter.play.observations import Shot
 from batter.strokes.table import Stroke
 from batter.world.physics import PARAMETERS, WorldPhysics, with_values
-from stroke_search.engine.world_paths import WorldRollouts
+from stroke_search.engine.world_paths import Prediction, WorldRollouts
 
 MAX_RATE_HZ = 500.0
 """Fastest camera (Hz): one sample per physics step."""
@@ -76,3 +76,24 @@ def synthetic_shots(
             pos = member.at(t) + rng.normal(0.0, camera.noise, size=(len(t), 3))
             out.append(Shot(f"{s.name}-{k + 1}", s.name, np.round(t, 6), pos))
     return out
+
+
+LAUNCH_WINDOW = 0.1
+"""How long after the bat's first touch a ball's launch speed is read (s)."""
+
+
+def launch_ratio(world: WorldPhysics, strokes: list[Stroke]) -> float:
+    """How fast ``world`` sends the ball off the bat, as a factor of our world (1): the mean
+    over ``strokes`` of the ball's fastest floor-plane speed in the ``LAUNCH_WINDOW`` after the
+    bat's first touch, in ``world`` over ours (one rollout each, the ball exactly at rest). It
+    depends on the strokes: a ball that leaves the paddle rolling gains less from a livelier
+    bat than one struck squarely."""
+    ours, theirs = WorldRollouts(strokes, draws=1, jitter=0.0).predict([WorldPhysics(), world])
+
+    def launch(p: Prediction) -> float:
+        path = p.members[0]
+        v = np.linalg.norm(np.diff(path.position[:, :2], axis=0), axis=1) / np.diff(path.t)
+        after = (path.t[1:] > p.contact_t) & (path.t[1:] < p.contact_t + LAUNCH_WINDOW)
+        return float(v[after].max())
+
+    return float(np.mean([launch(theirs[s.name]) / launch(ours[s.name]) for s in strokes]))

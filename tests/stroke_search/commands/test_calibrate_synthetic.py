@@ -13,16 +13,15 @@ import dataclasses
 import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from batter.strokes.table import load_dir
-from batter.world.physics import PARAMETERS, WorldPhysics, read_physics
+from batter.world.physics import PARAMETERS, read_physics
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_file import physics_json, write_physics
 from stroke_search.loop.calib_fit import FitSettings
 from stroke_search.loop.calib_run import CalibrationRun, run_calibration, split_holdout
-from stroke_search.loop.synthetic import Camera, changed_world, synthetic_shots
+from stroke_search.loop.synthetic import Camera, changed_world, launch_ratio, synthetic_shots
 
 FIT = ("search_center", "search_right", "search_y+0.35")
 HELD = ("search_y+0.80", "search_y-0.35", "search_y-0.80")
@@ -48,19 +47,8 @@ def tables():
     return {t.name: t for t in load_dir(STROKES)}
 
 
-def launch_ratio(world: WorldPhysics, tables) -> float:
-    """Mean over the six strokes of the ball's fastest floor-plane speed in the 0.1 s after the
-    bat's first touch, in ``world`` over ours (one nominal rollout each)."""
-    wr = WorldRollouts([tables[n] for n in FIT + HELD], draws=1, jitter=0.0)
-    ours, theirs = wr.predict([WorldPhysics(), world])
-
-    def launch(p):
-        path = p.members[0]
-        v = np.linalg.norm(np.diff(path.position[:, :2], axis=0), axis=1) / np.diff(path.t)
-        w = (path.t[1:] > p.contact_t) & (path.t[1:] < p.contact_t + 0.1)
-        return v[w].max()
-
-    return float(np.mean([launch(theirs[n]) / launch(ours[n]) for n in FIT + HELD]))
+def _strokes(tables):
+    return [tables[n] for n in FIT + HELD]
 
 
 def calibrated(changes: dict[str, float], rate: float, tables) -> CalibrationRun:
@@ -90,7 +78,7 @@ def test_slow_world(slow, tables):
     11 cm before): the goal of 0.05 s and 5 cm holds for some fits only (docs/calibration.md).
     What every one did is asserted: the timing error cut at least threefold, no held-out stroke
     worse than before, and y no worse than before by more than the camera's 1 cm."""
-    assert launch_ratio(changed_world(SLOW), tables) == pytest.approx(0.6, abs=0.05)
+    assert launch_ratio(changed_world(SLOW), _strokes(tables)) == pytest.approx(0.6, abs=0.05)
     c, s = slow.calibration, slow.summary
     assert c.fitted.rms_m < c.nominal.rms_m / 10  # 96 cm off in our world
     _moved_toward(slow, SLOW)
@@ -101,7 +89,7 @@ def test_slow_world(slow, tables):
 
 
 def test_fast_world_at_10_hz(tables):
-    assert launch_ratio(changed_world(FAST), tables) == pytest.approx(1.25, abs=0.04)
+    assert launch_ratio(changed_world(FAST), _strokes(tables)) == pytest.approx(1.25, abs=0.04)
     run = calibrated(FAST, 10.0, tables)
     c, s = run.calibration, run.summary
     assert c.fitted.rms_m < c.nominal.rms_m / 2
