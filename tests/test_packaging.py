@@ -125,3 +125,20 @@ def test_the_results_stack_is_pinned_and_made_the_shipped_strokes():
         recorded = t.provenance["versions"]
         for key, dist in made_with.items():
             assert recorded[key] == pins[dist], (t.name, key, recorded[key])
+
+
+def test_the_pytest_script_imports_the_packages_not_the_test_folders():
+    """Started as ``pytest`` (not ``python -m pytest``, which puts the checkout first on the
+    path), the tests must still import ``batter`` itself: ``tests/batter`` mirrors it without an
+    ``__init__.py`` and, found first, would shadow an editable install."""
+    script = Path(sys.executable).parent / "pytest"
+    if not script.exists():
+        pytest.skip("no pytest script beside this interpreter")
+    r = subprocess.run(
+        [str(script), "--collect-only", "-q", "-p", "no:cacheprovider", "tests/test_reports.py"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
