@@ -20,8 +20,10 @@ pytestmark = pytest.mark.skipif(
 @pytest.mark.slow
 def test_three_workers_share_one_study_and_its_budget(tmp_path):
     with server() as url:
+        # The server trusts loopback, so a password is ignored there; it must not be written.
+        secret = url.replace("postgres@", "postgres:SECRET-PW@")
         args = [sys.executable, "-m", "stroke_search", "--target", "left", "--trials", "30"]
-        args += ["--rollouts", "2", "--batch", "3", "--storage", url, "--resume", "--quiet"]
+        args += ["--rollouts", "2", "--batch", "3", "--storage", secret, "--resume", "--quiet"]
         args += ["--warm-start", str(DEFAULT_DIR)]  # so that 30 trials surely find a stroke
         procs = run_workers(args, 3, tmp_path)
         study = optuna.load_study(
@@ -36,3 +38,6 @@ def test_three_workers_share_one_study_and_its_budget(tmp_path):
         pids = {t.user_attrs[workers.WORKER]["pid"] for t in trials}
         assert pids == {p.pid for p in procs}  # all three did work
         assert sorted(t.number for t in trials) == list(range(len(trials)))
+        written = [f for f in tmp_path.rglob("*") if f.is_file()]
+        assert any(f.name == "config.json" for f in written)
+        assert not [f for f in written if b"SECRET-PW" in f.read_bytes()]

@@ -13,7 +13,7 @@ from batter.base.errors import BatterError, OutOfRange, choose
 from batter.world import tx90l
 from stroke_search.engine.noise import PRESETS
 from stroke_search.loop.pruning import PRUNERS
-from stroke_search.loop.study import SAMPLERS
+from stroke_search.loop.study import SAMPLERS, public_url
 
 RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
 """Rest poses a search can start strokes from. From 'home' (the report's rest pose) the
@@ -113,8 +113,11 @@ class SearchConfig:
         )
 
     def to_json(self) -> dict[str, Any]:
+        """What is written down (a run's config, a table's provenance): the storage without
+        its password (``public_url``)."""
         d = asdict(self)
         d["out"] = str(self.out)
+        d["storage"] = None if self.storage is None else public_url(self.storage)
         d["warm_start"] = [dict(w) for w in self.warm_start]
         return d
 
@@ -140,6 +143,8 @@ class SearchConfig:
         out = []
         for name in STUDY_FIELDS:
             a, b = getattr(self, name), getattr(other, name)
+            if name == "storage":  # one written down has no password; the given one may
+                a, b = (None if v is None else public_url(v) for v in (a, b))
             if a == b or (name == "target_y" and self.target != other.target):
                 continue  # a target's y differs with its name, said once
             out.append((name, _show(b), _show(a)))

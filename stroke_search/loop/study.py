@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 import time
 from pathlib import Path
@@ -46,6 +47,26 @@ def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampl
     )
 
 
+def public_url(url: str) -> str:
+    """``url`` without its password, as it may be shown or written down (messages, a run's
+    config, a table's provenance, reports). The database's client finds the password in
+    PGPASSWORD or ~/.pgpass when a URL carries none; a URL that does not parse is returned
+    with whatever stands between ``user:`` and ``@`` cut."""
+    if "@" not in url:
+        return url
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        parsed = make_url(url)
+    except (ArgumentError, ValueError):
+        return re.sub(r"(//[^:/@]*):[^@/]*@", r"\1@", url)
+    if parsed.password is None:
+        return url
+    # URL.set treats None as "unchanged"; the URL is a named tuple.
+    return parsed._replace(password=None).render_as_string(hide_password=False)
+
+
 def _in_memory(url: str) -> bool:
     """Whether a SQLite URL names no file: ``sqlite://``, ``sqlite:///``, ``:memory:``, or an
     SQLite URI of one (``file::memory:``, ``mode=memory``)."""
@@ -81,11 +102,12 @@ def open_storage(
             raise StorageError(f"cannot open journal {path}: {e.strerror or e}") from None
         except ValueError as e:  # optuna's "Invalid log format": not a journal
             raise StorageError(f"journal {path} is not a readable study journal: {e}") from None
+    shown = public_url(url)
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
-        raise StorageError(f"storage {url!r} is not an RDB URL (sqlite:///..., postgresql://...)")
+        raise StorageError(f"storage {shown!r} is not an RDB URL (sqlite:///..., postgresql://...)")
     if url.startswith("sqlite:") and _in_memory(url):
         raise StorageError(
-            f"storage {url!r} is an in-memory SQLite database, gone when the search ends (a "
+            f"storage {shown!r} is an in-memory SQLite database, gone when the search ends (a "
             "resume would start again): give a file, sqlite:///PATH"
         )
     if url.startswith("postgresql"):
@@ -106,7 +128,20 @@ def open_storage(
                 break
             time.sleep(0.2 * (attempt + 1))
     first = str(last).strip().splitlines()[0] if last and str(last).strip() else type(last).__name__
-    raise StorageError(f"cannot open storage {url}: {first}")
+    secret = _password(url)
+    if secret:
+        first = first.replace(secret, "***")
+    raise StorageError(f"cannot open storage {shown}: {first}")
+
+
+def _password(url: str) -> str | None:
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        return make_url(url).password
+    except (ArgumentError, ValueError):
+        return None
 
 
 RULES_ATTR = "rollout_rules"

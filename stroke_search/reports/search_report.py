@@ -34,7 +34,7 @@ from stroke_search.loop.candidates import FRAMES_RANGE, RANGES
 from stroke_search.loop.config import PLAY_REST
 from stroke_search.loop.cost import TERMS, CostWeights, stroke_cost
 from stroke_search.loop.run_folder import RunFolder, RunSummary
-from stroke_search.loop.study import open_storage
+from stroke_search.loop.study import open_storage, public_url
 from stroke_search.loop.verdict import Standing, Verdict
 from stroke_search.reports.artifacts import load_film, load_results
 from stroke_search.reports.figures import (
@@ -805,7 +805,9 @@ def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> s
         else ("<b>resumed</b>" if cfg.resume else "run in one go")
     )
     storage = (
-        html.escape(cfg.storage) if cfg.storage is not None else html.escape(str(folder.journal))
+        html.escape(public_url(cfg.storage))
+        if cfg.storage is not None
+        else html.escape(str(folder.journal))
     )
     return (
         f"<p>Target <b>{html.escape(cfg.target)}</b>: goal-line y {cfg.target_y:+.2f} m. "

@@ -46,3 +46,18 @@ def test_stages_are_a_quarter_a_half_then_all():
     assert stages(64, "wilcoxon") == [16, 32, 64]
     assert stages(32, "none") == [32]
     assert stages(12, "halving") == [12]  # too few to split
+
+
+def test_a_storage_password_is_never_written_down():
+    from stroke_search.loop.study import public_url
+
+    url = "postgresql+psycopg://batter:p%40ss-SECRET@db-host:5432/batter?sslmode=require"
+    assert public_url(url) == "postgresql+psycopg://batter@db-host:5432/batter?sslmode=require"
+    for same in ("sqlite:///runs/a.db", "postgresql://batter@db-host/batter", "not a url"):
+        assert public_url(same) == same
+    given = SearchConfig("left", 0.6, 10, storage=url)
+    assert "SECRET" not in str(given.to_json())
+    # A resume that gives the URL with its password agrees with the config written without it.
+    written = SearchConfig("left", 0.6, 10, storage=given.to_json()["storage"])
+    assert given.conflicts(written) == []
+    assert written.conflicts(SearchConfig("left", 0.6, 10, storage="sqlite:///b.db"))
