@@ -446,15 +446,17 @@ def search(argv: list[str] | None) -> int:
             break
     interrupted = any(o.interrupted for _, o in outcomes)
     if is_set:
-        finish_set(root, outcomes, a.quiet)
+        finish_set(root, outcomes, a.quiet, len(jobs))
         if failed:
             print(f"{PROG}: no stroke for {', '.join(failed)}; the set lacks them", file=sys.stderr)
             return 1
     return 130 if interrupted else 0
 
 
-def finish_set(root: RunFolder, outcomes: list[tuple[Job, Outcome]], quiet: bool) -> None:
-    """Gather the winners into one stroke directory, and report on the set."""
+def finish_set(
+    root: RunFolder, outcomes: list[tuple[Job, Outcome]], quiet: bool, targets: int
+) -> None:
+    """Gather the winners into one stroke directory, and report on the set of ``targets``."""
     winners = [o.winner for _, o in outcomes if o.winner is not None]
     if not winners:
         return
@@ -467,7 +469,16 @@ def finish_set(root: RunFolder, outcomes: list[tuple[Job, Outcome]], quiet: bool
     if not quiet:
         print(f"wrote {root.strokes}/ ({len(winners)} tables)")
         print(f"wrote {page}")
-        print(f"play it: batter-play --level hard --strokes {root.strokes}")
+        stopped = any(o.interrupted for _, o in outcomes)
+        if stopped or len(winners) < targets:
+            # A set cut short is not the set asked for: say how to finish it, not to play it.
+            why = "interrupted" if stopped else "incomplete"
+            print(
+                f"the set is {why}: {len(winners)} of {targets} targets; finish it with "
+                f"batter-search --out {root.root} --resume"
+            )
+        else:
+            print(f"play it: batter-play --level hard --strokes {root.strokes}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,7 +23,7 @@ from stroke_search.engine.noise import Perturbation, get_preset
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RULES, RolloutEngine
 from stroke_search.engine.world_noise import world_perturbations
-from stroke_search.loop import workers
+from stroke_search.loop import sampler_state, workers
 from stroke_search.loop.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.loop.config import PLAY_REST, RESTS, SearchConfig
 from stroke_search.loop.cost import CostTerms, CostWeights, rollout_costs, stroke_cost
@@ -162,6 +162,8 @@ def run_search(
     try:
         stop.install()
         workers.reclaim_stale(study)
+        if cfg.resume:
+            sampler_state.restore(study)
         while not budget.reached and workers.counted(study) < cfg.trials:
             if stop.requested:
                 raise KeyboardInterrupt  # at a safe point: nothing is being written
@@ -225,8 +227,12 @@ def run_search(
                     "is unstable (see the trials' 'diverged_rollouts')"
                 )
             workers.reclaim_stale(study)
+            sampler_state.save(study)
             if progress is not None:
                 progress(workers.counted(study), cfg.trials, _best(study))
+        if stop.requested:
+            # A stop asked for during the last batch: the budget is done, the rest is not.
+            raise KeyboardInterrupt
     except KeyboardInterrupt:
         interrupted = True
         for trial in pending:

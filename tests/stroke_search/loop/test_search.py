@@ -348,3 +348,46 @@ def test_two_workers_share_one_study(tmp_path):
     assert all(t.user_attrs.get("reason") == "over budget" for t in extra)
     numbers = sorted(t.number for t in study.trials)
     assert numbers == list(range(len(numbers)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sampler", ["tpe", "cmaes"])
+def test_a_stopped_search_resumed_asks_what_an_uninterrupted_one_does(tmp_path, sampler):
+    """Ctrl-C after the second batch, then --resume: the same trials as in one go (the
+    sampler's random state is kept in the study), and a stop during the last batch is a stop."""
+    import os
+    import signal
+
+    def cfg(out, **kw):
+        return SearchConfig(
+            "left",
+            0.6,
+            trials=16,
+            rollouts=2,
+            batch=4,
+            sampler=sampler,
+            out=tmp_path / out,
+            top_k=1,
+            eval_rollouts=2,
+            **kw,
+        )
+
+    def ctrl_c_after(batches):
+        seen = []
+
+        def progress(done, total, best):
+            seen.append(done)
+            if len(seen) == batches:
+                os.kill(os.getpid(), signal.SIGINT)
+
+        return progress
+
+    whole = run_search(cfg("whole"))
+    assert not whole.interrupted
+    stopped = run_search(cfg("parts"), progress=ctrl_c_after(2))
+    assert stopped.interrupted and len(stopped.study.trials) == 8
+    resumed = run_search(cfg("parts", resume=True))
+    assert [t.params for t in resumed.study.trials] == [t.params for t in whole.study.trials]
+    assert [t.value for t in resumed.study.trials] == [t.value for t in whole.study.trials]
+    last = run_search(cfg("last"), progress=ctrl_c_after(4))
+    assert last.interrupted and len(last.study.trials) == 16
