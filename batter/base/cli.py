@@ -96,7 +96,8 @@ def run(prog: str, body: Callable[[], int]) -> int:
         sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
         return code
     except BatterError as e:
-        print(f"{prog}: error: {e}", file=sys.stderr)
+        # One line, whatever a path or a value in the message holds.
+        print(f"{prog}: error: {one_line(str(e))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
@@ -114,6 +115,11 @@ def run(prog: str, body: Callable[[], int]) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def one_line(message: str) -> str:
+    """``message`` with its line breaks shown as ``\\n`` (a file name may hold one)."""
+    return message.replace("\r", "\\r").replace("\n", "\\n")
 
 
 def _on_terminate(signum: int, frame: FrameType | None) -> None:
@@ -142,15 +148,14 @@ def launch(prog: str, module: str) -> int:
     Ctrl-C and SIGTERM are held while the modules load: a KeyboardInterrupt raised inside an
     extension module's initialisation (MuJoCo's) comes out as an ImportError. Held, the signal
     arrives as soon as the import is done, and ends the command in one line as any other."""
-    from importlib import import_module
 
     def body() -> int:
         if not hasattr(signal, "pthread_sigmask"):  # no signal masks on this platform
-            return int(import_module(module).main())
+            return int(_import(module).main())
         held = {signal.SIGINT, signal.SIGTERM}
         old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
         try:
-            program = import_module(module)
+            program = _import(module)
         finally:
             # Both kinds may be pending; unmasked, each would run its handler, the second
             # inside the first one's handling. Take them here, and stop once.
@@ -164,6 +169,18 @@ def launch(prog: str, module: str) -> int:
         return int(program.main())
 
     return run(prog, body)
+
+
+def _import(module: str) -> Any:
+    from importlib import import_module
+
+    try:
+        return import_module(module)
+    except RuntimeError as e:
+        # MuJoCo refuses an unknown MUJOCO_GL as it loads, before any command can run.
+        if "MUJOCO_GL" in str(e):
+            raise BatterError(f"{e} (unset it, or set egl, osmesa or glfw)") from None
+        raise
 
 
 def add_seed(ap: argparse.ArgumentParser, default: int | None, what: str = "seed") -> None:

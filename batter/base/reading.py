@@ -7,9 +7,11 @@ through ``read_bytes`` so that each of these is one line, not a hang or an exhau
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 from pathlib import Path
+from typing import Any, NoReturn
 
 from batter.base.errors import BatterError
 
@@ -59,3 +61,33 @@ def read_text(
         return read_bytes(path, what, limit, error).decode("utf-8")
     except UnicodeDecodeError:
         raise error(f"{what} {path} is not UTF-8 text") from None
+
+
+MAX_INT_DIGITS = 30
+"""Most digits of an integer in a JSON input: more is no count, seed or figure of ours, and
+turning it into a float would overflow."""
+
+
+def read_json(
+    path: Path | str,
+    what: str,
+    limit: int = MAX_INPUT_BYTES,
+    error: type[BatterError] = BatterError,
+) -> Any:
+    """``read_text`` parsed as strict JSON (no NaN or Infinity, no integer of more than
+    ``MAX_INT_DIGITS`` digits, nesting Python can follow), or ``error``."""
+
+    def refuse_constant(name: str) -> NoReturn:
+        raise ValueError(f"{name} is not a JSON number")
+
+    def bounded_int(digits: str) -> int:
+        if len(digits.lstrip("-")) > MAX_INT_DIGITS:
+            raise ValueError(f"an integer of {len(digits)} digits")
+        return int(digits)
+
+    text = read_text(path, what, limit, error)
+    try:
+        return json.loads(text, parse_constant=refuse_constant, parse_int=bounded_int)
+    except (ValueError, RecursionError) as e:
+        why = "it nests too deeply" if isinstance(e, RecursionError) else str(e)
+        raise error(f"{what} {path} is not readable JSON: {why}") from None

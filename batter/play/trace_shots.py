@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from batter.base.errors import BatterError
-from batter.base.reading import read_text
+from batter.base.reading import read_json, read_text
 from batter.play.observations import Shot
 from batter.strokes.table import NAME_PATTERN, StrokeTable
 from batter.world.model import BALL_RADIUS, CONTROL_DT, GOALIE_X
@@ -77,10 +77,7 @@ def _trace_rows(path: Path) -> tuple[np.ndarray, np.ndarray, list[str]]:
 
 def _play(report: Path) -> dict[str, Any]:
     path = report / PLAY_JSON if report.is_dir() else report
-    try:
-        data = json.loads(read_text(path, "play report"))
-    except (ValueError, RecursionError) as e:
-        raise BatterError(f"play report {path} is damaged: {e}") from None
+    data = read_json(path, "play report")
     if not isinstance(data, dict) or not isinstance(data.get("shots"), list):
         raise BatterError(f"{path} is not a play report's play.json (no shots)")
     if not isinstance(data.get("balls"), list):

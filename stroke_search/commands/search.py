@@ -22,6 +22,7 @@ import optuna
 from batter.base.atomic import write_json
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
+from batter.base.reading import read_json
 from batter.strokes.table import StrokeTable, load, save
 from batter.world.physics import read_physics
 from stroke_search.engine.rollout import RULES
@@ -37,7 +38,7 @@ from stroke_search.loop.search import (
     write_outputs,
 )
 from stroke_search.loop.study import open_storage, peek_study
-from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
+from stroke_search.loop.targets import SET_TARGETS, is_target, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
 from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
 from stroke_search.reports.figures import draw_fan, fan_data
@@ -275,13 +276,19 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
 
 
 def _set_targets(root: RunFolder) -> list[tuple[str, float]]:
-    import json
-
+    path = root.root / "set.json"
+    data = read_json(path, "set file")
     try:
-        data = json.loads((root.root / "set.json").read_text())
-        return [(str(n), float(y)) for n, y in data["targets"]]
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise BatterError(f"{root.root / 'set.json'} is damaged: {e}") from None
+        targets = [(str(n), float(y)) for n, y in data["targets"]]
+    except (ValueError, KeyError, TypeError) as e:
+        raise BatterError(f"{path} is damaged: {e}") from None
+    if not targets:
+        raise BatterError(f"{path} is damaged: it names no target")
+    for name, y in targets:
+        # Each names a folder inside the set's and a table: one the set itself would make.
+        if not is_target(name, y):
+            raise BatterError(f"{path} is damaged: target {name!r} at y {y} is not one of ours")
+    return targets
 
 
 def no_stroke_message(study: optuna.Study, name: str, y: float, unplayable: int) -> str:
@@ -332,7 +339,17 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
             ("\r\033[K" if tty else "") + line, end="" if tty else "\n", file=sys.stderr, flush=True
         )
 
-    result = run_search(cfg, progress)
+    try:
+        result = run_search(cfg, progress)
+    except (OSError, optuna.exceptions.StorageInternalError) as e:
+        # A full disk or a storage gone mid-run: what the study holds is kept; its trials
+        # left running are reclaimed by the next run on it.
+        why = e.strerror if isinstance(e, OSError) and e.strerror else str(e).splitlines()[0]
+        where = f" ({e.filename})" if isinstance(e, OSError) and e.filename else ""
+        raise BatterError(
+            f"{label}the search's storage failed: {why}{where}; the trials it holds are kept, "
+            "and --resume continues once it works again"
+        ) from None
     if tty and not quiet:
         print(file=sys.stderr)
     if cfg.resume and not quiet:

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from batter.base.cli import MAX_ROLLOUTS, MAX_SEED
 from batter.base.errors import BatterError, OutOfRange, choose
+from batter.base.reading import read_json
 from batter.world import tx90l
 from stroke_search.engine.noise import PRESETS
 from stroke_search.loop.pruning import PRUNERS
 from stroke_search.loop.study import SAMPLERS, public_url
+from stroke_search.loop.targets import is_target
 
 RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
 """Rest poses a search can start strokes from. From 'home' (the report's rest pose) the
@@ -93,8 +93,12 @@ class SearchConfig:
             raise OutOfRange(f"seed {self.seed!r} must be an integer")
         if not 0 <= self.seed <= MAX_SEED:
             raise OutOfRange(f"seed {self.seed} must be within 0..{MAX_SEED}")
-        if not math.isfinite(self.target_y):
-            raise BatterError(f"target y {self.target_y} is not finite")
+        if not is_target(self.target, self.target_y):
+            raise BatterError(
+                f"target {self.target!r} at y {self.target_y!r} is not one batter-search makes"
+            )
+        if self.storage is not None and not isinstance(self.storage, str):
+            raise BatterError(f"storage {self.storage!r} is not a URL")
         choose("noise preset", self.noise, PRESETS)
         choose("sampler", self.sampler, SAMPLERS)
         choose("rest pose", self.rest, RESTS)
@@ -158,14 +162,5 @@ def _show(v: object) -> str:
 
 
 def read_config(path: Path) -> SearchConfig:
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise BatterError(f"cannot read {path}: {e.strerror or e}") from None
-    try:
-        data = json.loads(text)
-    except ValueError:
-        raise BatterError(
-            f"{path} is damaged (not JSON); start a new run with another --out"
-        ) from None
+    data = read_json(path, "search config")
     return SearchConfig.from_json(data, str(path))

@@ -16,7 +16,6 @@ it, the winners of all of them in ``<out>/strokes/``, and the set's report in ``
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -25,6 +24,7 @@ from typing import Any
 
 from batter.base.atomic import check_output
 from batter.base.errors import BatterError, StorageError
+from batter.base.reading import read_json
 from stroke_search.loop.config import SearchConfig, read_config
 from stroke_search.loop.study import JOURNAL_NAME
 from stroke_search.loop.verdict import Standing, Verdict
@@ -76,16 +76,9 @@ class RunFolder:
 
     def read_summary(self) -> RunSummary:
         """What the run did, as its search wrote it (``summary.json``)."""
-        try:
-            text = self.summary.read_text()
-        except FileNotFoundError:
-            raise BatterError(f"{self.root} is not a search run folder (no summary.json)") from None
-        except OSError as e:
-            raise BatterError(f"cannot read {self.summary}: {e.strerror or e}") from None
-        try:
-            data = json.loads(text)
-        except ValueError:
-            raise BatterError(f"{self.summary} is damaged (not JSON)") from None
+        if not self.summary.exists():
+            raise BatterError(f"{self.root} is not a search run folder (no summary.json)")
+        data = read_json(self.summary, "search summary")
         return RunSummary.from_json(data, str(self.summary))
 
     def sub(self, name: str) -> RunFolder:

@@ -47,3 +47,14 @@ def parse_targets(text: str) -> list[tuple[str, float]]:
     if dup:
         raise BatterError(f"--targets names {', '.join(dup)} more than once")
     return out
+
+
+def is_target(name: object, y: object) -> bool:
+    """Whether (``name``, ``y``) is a target ``parse_target`` makes: what a run folder's
+    config or a set's file may name (a name becomes a folder and a table's file name)."""
+    if not isinstance(name, str) or isinstance(y, bool) or not isinstance(y, (int, float)):
+        return False
+    try:
+        return parse_target(name if name in TARGETS else repr(float(y))) == (name, float(y))
+    except BatterError:
+        return False
