@@ -22,6 +22,7 @@ import csv
 import io
 import math
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,18 +64,33 @@ def _bad(source: str, line: int, why: str) -> BatterError:
     return BatterError(f"{source} line {line}: {why}")
 
 
+def _rows(reader: Iterator[list[str]], source: str) -> Iterator[list[str]]:
+    """The reader's rows; its refusal (a field over the csv module's limit, a stray quote)
+    is one error naming the line."""
+    while True:
+        try:
+            yield next(reader)
+        except StopIteration:
+            return
+        except csv.Error as e:
+            raise _bad(source, getattr(reader, "line_num", 0), str(e)) from None
+
+
 def parse_observations(text: str, source: str) -> list[Shot]:
     """The shots of an observation CSV's text, in order of first appearance."""
-    reader = csv.reader(io.StringIO(text))
+    # A spreadsheet's UTF-8 export may begin with a byte-order mark: it is no part of the header.
+    reader = csv.reader(io.StringIO(text.removeprefix("\ufeff")))
     try:
         header = next(reader)
     except StopIteration:
         raise BatterError(f"{source} is empty; expected the header {','.join(COLUMNS)}") from None
+    except csv.Error as e:
+        raise _bad(source, 1, str(e)) from None
     if tuple(h.strip() for h in header) != COLUMNS:
         raise BatterError(f"{source} line 1: the header must be {','.join(COLUMNS)}")
     rows: dict[str, tuple[str, list[float], list[list[float]]]] = {}
     count = 0
-    for row in reader:
+    for row in _rows(reader, source):
         line = reader.line_num
         if not row or all(not c.strip() for c in row):
             continue

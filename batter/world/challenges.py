@@ -24,7 +24,7 @@ import numpy as np
 from batter.base.errors import BatterError, choose
 from batter.world import tx90l
 from batter.world.camera import CameraNoise
-from batter.world.terrain import MAX_BUMP_HEIGHT, MAX_TILT_DEG, Terrain
+from batter.world.terrain import MAX_BUMP_HEIGHT, MAX_TILT_DEG, MIN_BUMP_HEIGHT, Terrain
 
 MAX_BIAS_PX = 20.0
 MAX_TAIL_PX = 10.0
@@ -59,6 +59,10 @@ class Challenge:
         check("encoder offset", self.encoder_offset, 0.0, MAX_ENCODER_OFFSET, "rad")
         check("ground tilt", self.ground_tilt_deg, 0.0, MAX_TILT_DEG, "deg")
         check("bump height", self.ground_bump_height, 0.0, MAX_BUMP_HEIGHT, "m")
+        if 0 < self.ground_bump_height < MIN_BUMP_HEIGHT:
+            raise BatterError(
+                f"bump height {self.ground_bump_height} m must be 0 or at least {MIN_BUMP_HEIGHT} m"
+            )
 
     @property
     def camera(self) -> CameraNoise:

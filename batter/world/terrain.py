@@ -37,6 +37,10 @@ MAX_TILT_DEG = 3.0
 """Steeper ground would make it a different game (m)."""
 MAX_BUMP_HEIGHT = 0.03
 """Bumps higher than this are obstacles, not uneven ground (m)."""
+MIN_BUMP_HEIGHT = 1e-5
+"""Bumps lower than this are none (m): a cap of radius 0.3 m and this height is a sphere
+4.5 km in radius, whose contact distances still resolve to 1e-12 m; at 1e-200 m MuJoCo cannot
+make a contact frame at all."""
 GRAVITY = 9.81
 """Magnitude of gravity (m/s^2), as in scene.xml."""
 _PARKED_Z = -50.0
@@ -94,6 +98,10 @@ class Terrain:
         draws is fixed, so one seed gives one terrain whatever the magnitudes."""
         if not (math.isfinite(bump_height) and 0 <= bump_height <= MAX_BUMP_HEIGHT):
             raise BatterError(f"bump height {bump_height} m must be within 0..{MAX_BUMP_HEIGHT}")
+        if 0 < bump_height < MIN_BUMP_HEIGHT:
+            raise BatterError(
+                f"bump height {bump_height} m must be 0 or at least {MIN_BUMP_HEIGHT}"
+            )
         azimuth = float(rng.uniform(-math.pi, math.pi))
         u = rng.uniform(0.0, 1.0, size=(N_BUMPS, 4))
         (x0, x1), (y0, y1) = BUMP_AREA

@@ -181,7 +181,7 @@ def _cma(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         sampler = optuna.samplers.CmaEsSampler(
-            seed=s.seed + len(seen),
+            seed=(s.seed + len(seen)) % 2**32,  # a sampler takes a 32-bit seed
             popsize=s.population,
             warn_independent_sampling=False,
         )
