@@ -85,7 +85,16 @@ def body(argv: list[str] | None) -> int:
     rest = RESTS[a.rest]
     found = tables_of(a.sources)
     into: dict[Path, list[str]] = {}
+    dest: dict[Path, Path] = {}
     for d, t in found:
+        target = (a.out or d) / f"{t.name}.json"
+        if target in dest:
+            # Each would overwrite the other: the run would keep one of two measurements.
+            raise BatterError(
+                f"tables named {t.name} in {dest[target]} and {d} would both be written to "
+                f"{target}; re-measure them separately"
+            )
+        dest[target] = d
         into.setdefault(a.out or d, []).append(t.name)
     for d, names in into.items():
         check_tables_writable(d, names)
@@ -95,13 +104,13 @@ def body(argv: list[str] | None) -> int:
             get_preset(a.noise).name if a.noise else (t.noise if t.noise in PRESETS else "default")
         )
 
-    tables = []
+    done: list[tuple[Path, StrokeTable]] = []
     for noise in sorted({noise_of(t) for _, t in found}):
-        part = [t for _, t in found if noise_of(t) == noise]
-        tables += remeasure(part, rest, noise, a.rollouts, a.seed)
-    where = {t.name: d for d, t in found}
-    for t in tables:
-        save(t, (a.out or where[t.name]) / f"{t.name}.json")
+        part = [(d, t) for d, t in found if noise_of(t) == noise]
+        measured = remeasure([t for _, t in part], rest, noise, a.rollouts, a.seed)
+        done += [(a.out or d, t) for (d, _), t in zip(part, measured, strict=True)]
+    for d, t in done:
+        save(t, d / f"{t.name}.json")
         print(show(t))
     return 0
 

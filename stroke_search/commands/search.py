@@ -37,7 +37,7 @@ from stroke_search.loop.search import (
     with_verdict,
     write_outputs,
 )
-from stroke_search.loop.study import open_storage, peek_study
+from stroke_search.loop.study import open_storage, peek_study, sqlite_file
 from stroke_search.loop.targets import SET_TARGETS, is_target, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
 from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
@@ -258,6 +258,13 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             raise BatterError(e.describe(FLAGS) + " (--out)") from None
         folder.check_writable([name], jobs[-1].cfg.top_k)
         cfg = jobs[-1].cfg
+        db = sqlite_file(cfg.storage)
+        if cfg.resume and folder.config.is_file() and db is not None and not db.is_file():
+            # SQLite would make an empty database there, and the resume would start again.
+            raise BatterError(
+                f"--resume: this run's storage {cfg.storage} names no database file from here "
+                f"({db.absolute()}): run it from the folder it was started in"
+            )
         # A study that cannot be continued or begun is refused before any target runs.
         peek_study(cfg.storage, folder.root, cfg.study_name, RULES, cfg.resume)
         if cfg.physics is not None:  # given now, or a resume's own (its config's)

@@ -67,6 +67,15 @@ def public_url(url: str) -> str:
     return parsed._replace(password=None).render_as_string(hide_password=False)
 
 
+def sqlite_file(url: str | None) -> Path | None:
+    """The database file a plain SQLite URL names (``sqlite:///rel.db`` is relative to the
+    working directory), or None for other storages, URIs and in-memory databases."""
+    if url is None or not url.startswith("sqlite:///") or _in_memory(url):
+        return None
+    path = url.removeprefix("sqlite:///").partition("?")[0]
+    return None if path.startswith("file:") else Path(path)
+
+
 def _in_memory(url: str) -> bool:
     """Whether a SQLite URL names no file: ``sqlite://``, ``sqlite:///``, ``:memory:``, or an
     SQLite URI of one (``file::memory:``, ``mode=memory``)."""

@@ -79,3 +79,15 @@ def test_remeasure_moves_a_table_to_another_rest(tmp_path):
     assert moved.provenance["remeasured"]["rest"] == pytest.approx(list(tx90l.READY))
     save(moved, tmp_path / "m.json")
     assert load(tmp_path / "m.json") == moved
+
+
+def test_remeasure_refuses_two_tables_for_one_file(tmp_path, capsys):
+    """Two folders' tables of one name into one --out: one measurement would be lost."""
+    from batter.strokes.table import DEFAULT_DIR
+    from stroke_search.commands.remeasure import main
+
+    out = tmp_path / "out"
+    code = main([str(DEFAULT_DIR), str(DEFAULT_DIR / "encoders"), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "would both be written" in err[0]
+    assert not out.exists()

@@ -391,3 +391,20 @@ def test_a_stopped_search_resumed_asks_what_an_uninterrupted_one_does(tmp_path, 
     assert [t.value for t in resumed.study.trials] == [t.value for t in whole.study.trials]
     last = run_search(cfg("last"), progress=ctrl_c_after(4))
     assert last.interrupted and len(last.study.trials) == 16
+
+
+def test_a_resume_from_elsewhere_does_not_start_a_relative_sqlite_study_again(
+    tmp_path, monkeypatch, capsys
+):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    run = tmp_path / "run"
+    monkeypatch.chdir(tmp_path / "a")
+    args = ["--target", "left", "--trials", "4", "--rollouts", "2", "--batch", "4"]
+    assert main([*args, "--storage", "sqlite:///rel.db", "--out", str(run), "--quiet"]) == 0
+    monkeypatch.chdir(tmp_path / "b")
+    capsys.readouterr()
+    assert main(["--out", str(run), "--resume", "--trials", "8", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "names no database file from here" in err[0]
+    assert not (tmp_path / "b" / "rel.db").exists()
