@@ -108,7 +108,8 @@ def test_resume_refuses_conflicts_writing_nothing_and_continues_matching_ones(ti
         timeout=300,
     )
     assert r.returncode == 0, r.stderr
-    assert "resuming study" in r.stderr and "12 trials done" in r.stderr
+    assert "resuming study" in r.stderr and "12 trials done (4 by this run)" in r.stderr
+    assert "4 trials in " in r.stdout
     summary = json.loads((tiny_run / "summary.json").read_text())
     assert summary["trials"] == 12
     assert json.loads((tiny_run / "config.json").read_text())["rollouts"] == 4

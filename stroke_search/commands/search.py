@@ -26,6 +26,7 @@ from batter.base.reading import read_json
 from batter.strokes.table import StrokeTable, load, save
 from batter.world.physics import read_physics
 from stroke_search.engine.rollout import RULES
+from stroke_search.loop import workers
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.pruning import PRUNERS
@@ -359,9 +360,11 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
         ) from None
     if tty and not quiet:
         print(file=sys.stderr)
+    counted = workers.counted(result.study)
     if cfg.resume and not quiet:
         print(
-            f"{label}study {cfg.study_name}: {len(result.study.trials)} trials done",
+            f"{label}study {cfg.study_name}: {counted} trials done "
+            f"({counted - result.counted_before} by this run)",
             file=sys.stderr,
         )
     if result.winner is None and not result.interrupted:
@@ -387,7 +390,7 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
         assert baselines is not None
         written.extend(save_artifacts(cfg, result, baselines))
         written.append(build_search_report(cfg.out))
-    done = len(result.study.trials)
+    done = counted - result.counted_before
     if not quiet:
         print(
             f"{label}{done} trials in {result.seconds:.1f} s (+{result.eval_seconds:.1f} s to measure "

@@ -72,6 +72,8 @@ class SearchResult:
     """The engine the top candidates were measured in (from PLAY_REST)."""
     unplayable: int = 0
     """Top candidates left out because no rollout of theirs reached the goal or scored."""
+    counted_before: int = 0
+    """Trials complete or pruned in the study when this run began (trials): a resume's."""
 
 
 def warm_start_params(table: StrokeTable) -> dict[str, float]:
@@ -159,6 +161,7 @@ def run_search(
     stop = GentleStop()
     budget = workers.BudgetReached(study, cfg.trials)
     me = workers.this_worker()
+    counted_before = workers.counted(study)
     try:
         stop.install()
         workers.reclaim_stale(study)
@@ -274,6 +277,7 @@ def run_search(
         engine,
         play_engine,
         unplayable,
+        counted_before,
     )
 
 
