@@ -62,7 +62,10 @@ def fit_parser() -> ArgumentParser:
         "--out", type=Path, help="output folder (default runs/calibrate-<observations>)"
     )
     ap.add_argument(
-        "--trials", type=bounded_int(8, MAX_TRIALS), default=320, help="candidate worlds searched"
+        "--trials",
+        type=bounded_int(8, MAX_TRIALS),
+        default=320,
+        help="candidate worlds searched (default 320)",
     )
     ap.add_argument(
         "--draws",

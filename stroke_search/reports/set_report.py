@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 import math
+import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -242,7 +243,8 @@ def build_comparison(
             "noise": noise,
             "rollouts": REPORT_ROLLOUTS,
             "seed": REPORT_SEED,
-            "sets": [[name, str(d)] for name, d in sets],
+            # Relative to the report, so that a report moved with its strokes still names them.
+            "sets": [[name, os.path.relpath(d, out)] for name, d in sets],
             "strokes": [_finite(asdict(r)) for r in rows],
         },
     )
