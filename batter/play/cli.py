@@ -156,6 +156,22 @@ class VideoOptions:
     def fps(self) -> float:
         return STEPS_PER_SECOND / self.every
 
+    def check_memory(self, seconds: float) -> None:
+        """Refuse, before any work, a video of ``seconds`` (s) whose frames, all held until it
+        is written, would not fit in ``MAX_VIDEO_BYTES``."""
+        frames = int(seconds * self.fps) + 2
+        need = frames * self.size[0] * self.size[1] * 3
+        if need > MAX_VIDEO_BYTES:
+            raise BatterError(
+                f"this video would hold {frames} frames of {self.size[1]}x{self.size[0]} px, "
+                f"{need / 2**30:.1f} GiB in memory (at most {MAX_VIDEO_BYTES / 2**30:.0f}): "
+                "lower --video-size or --video-fps"
+            )
+
+
+MAX_VIDEO_BYTES = 4 * 2**30
+"""Most memory the frames of one video may take (bytes): they are written at the end."""
+
 
 def video_options(a: argparse.Namespace, replay: bool = False) -> VideoOptions | None:
     """The video's options, checked before anything is played; None without --video."""
@@ -200,6 +216,8 @@ def play(argv: list[str] | None = None) -> int:
     if a.trace is not None:
         check_output(a.trace, "--trace")
     video = video_options(a)
+    if video is not None:
+        video.check_memory(level.time_limit)
     if a.video is not None:
         check_output(a.video, "--video", formats=VIDEO_WRITERS)
     if a.report is not None:
@@ -345,6 +363,7 @@ def play_replay(a: argparse.Namespace) -> int:
     assert video is not None
     check_output(a.video, "--video", formats=VIDEO_WRITERS)
     table = load(a.replay)
+    video.check_memory((sum(table.frames.values()) + table.hold_frames) * CONTROL_DT + 1.0)
     rep = Replay(table)
     renderer = FrameRenderer(rep.model, video.camera, video.size)
     frames: list[np.ndarray] = []
