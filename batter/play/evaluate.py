@@ -121,8 +121,22 @@ def play_many(specs: list[GameSpec], jobs: int | None = None) -> list[GameRow]:
     n = max(1, min(jobs or os.cpu_count() or 1, len(specs)))
     if n == 1:
         return [play_one(s) for s in specs]
-    with ProcessPoolExecutor(n) as pool:
+    with ProcessPoolExecutor(n, initializer=_die_with_parent) as pool:
         return list(pool.map(play_one, specs))
+
+
+def _die_with_parent() -> None:
+    """In a game worker: end when the command that started it does, even by ``kill -9``
+    (Linux's parent-death signal); a worker would otherwise play on, orphaned, to its end."""
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
+    except (OSError, AttributeError):  # not Linux: no such call, and nothing is lost
+        pass
 
 
 def format_score(score: float) -> str:
