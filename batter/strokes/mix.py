@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from batter.base.errors import StrokeSetError
-from batter.strokes.table import StrokeTable, load
+from batter.strokes.table import StrokeTable, load, table_files
 from batter.world import tx90l
 
 
@@ -56,7 +56,7 @@ def pose_name(q: np.ndarray) -> str:
 
 def _source_files(source: Path) -> list[Path]:
     if source.is_dir():
-        files = sorted(p for p in source.glob("*.json") if p.is_file())
+        files = table_files(source)
         if not files:
             raise StrokeSetError(f"no stroke tables (*.json) in {source}")
         return files

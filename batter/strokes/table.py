@@ -368,6 +368,13 @@ def default_dir(challenge: str = "none") -> Path:
     return d if challenge != "none" and d.is_dir() and any(d.glob("*.json")) else DEFAULT_DIR
 
 
+def table_files(directory: Path) -> list[Path]:
+    """The entries of ``directory`` that name stroke tables (``*.json``), sorted. Each must be
+    one: an entry so named that is a folder or a broken link is refused when it is loaded,
+    by every command alike, rather than skipped by some."""
+    return sorted(Path(directory).glob("*.json"))
+
+
 def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
     """Every stroke table (``*.json``) directly in ``directory``, sorted by name."""
     d = Path(directory)
@@ -375,7 +382,7 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
         if d.exists():
             raise TableError(f"{d} is not a directory of stroke tables")
         raise TableError(f"stroke directory {d} does not exist")
-    tables = [load(p) for p in sorted(d.glob("*.json"))]
+    tables = [load(p) for p in table_files(d)]
     if not tables:
         raise TableError(f"no stroke tables (*.json) in {d}")
     names = [t.name for t in tables]

@@ -17,7 +17,7 @@ from pathlib import Path
 from batter.base.atomic import check_output
 from batter.base.cli import ArgumentParser, add_rollouts, add_seed, run
 from batter.base.errors import BatterError
-from batter.strokes.table import StrokeTable, load, save
+from batter.strokes.table import StrokeTable, load, save, table_files
 from stroke_search.engine.measure import measure
 from stroke_search.engine.noise import PRESETS, get_preset
 from stroke_search.loop.config import RESTS
@@ -43,7 +43,7 @@ def tables_of(sources: list[Path]) -> list[tuple[Path, StrokeTable]]:
     found: list[tuple[Path, StrokeTable]] = []
     for src in sources:
         if src.is_dir():
-            found += [(p.parent, load(p)) for p in sorted(src.glob("*.json")) if p.is_file()]
+            found += [(p.parent, load(p)) for p in table_files(src)]
         else:
             found.append((src.parent, load(src)))
     if not found:
