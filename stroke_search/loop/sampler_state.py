@@ -16,7 +16,14 @@ from typing import Any
 
 import numpy as np
 import optuna
-from optuna.samplers._lazy_random_state import LazyRandomState
+
+try:
+    # Optuna keeps a sampler's generators in private attributes and offers no public way to
+    # read or set their state; the version is pinned (pyproject), and without this class the
+    # states are neither kept nor restored: a resume then draws from the seed's, as it did.
+    from optuna.samplers._lazy_random_state import LazyRandomState
+except ImportError:  # pragma: no cover - another Optuna
+    LazyRandomState = None  # type: ignore[assignment,misc]
 
 ATTR = "sampler_random_state"
 """The study's user attribute holding the states and the trial count they belong to."""
@@ -25,6 +32,8 @@ ATTR = "sampler_random_state"
 def _generators(sampler: object, prefix: str = "") -> dict[str, np.random.RandomState]:
     """The sampler's random generators by attribute path, those of the samplers it holds too."""
     out: dict[str, np.random.RandomState] = {}
+    if LazyRandomState is None:
+        return out
     for name, value in sorted(vars(sampler).items()):
         if isinstance(value, LazyRandomState):
             out[prefix + name] = value.rng
@@ -34,11 +43,13 @@ def _generators(sampler: object, prefix: str = "") -> dict[str, np.random.Random
 
 
 def save(study: optuna.Study) -> None:
+    """Keep the sampler's generators' states in ``study``, with its trial count."""
     states = {}
     for path, rng in _generators(study.sampler).items():
         kind, keys, pos, has_gauss, gauss = rng.get_state(legacy=True)
         states[path] = [kind, [int(k) for k in keys], int(pos), int(has_gauss), float(gauss)]
-    study.set_user_attr(ATTR, {"trials": len(study.trials), "states": states})
+    if states:
+        study.set_user_attr(ATTR, {"trials": len(study.trials), "states": states})
 
 
 def restore(study: optuna.Study) -> bool:
