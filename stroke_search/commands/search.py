@@ -29,6 +29,7 @@ from stroke_search.engine.rollout import RULES
 from stroke_search.loop import workers
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
+from stroke_search.loop.interrupt import GentleStop
 from stroke_search.loop.pruning import PRUNERS
 from stroke_search.loop.run_folder import ResumeConflict, RunFolder
 from stroke_search.loop.search import (
@@ -376,6 +377,35 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     if result.winner is not None and verdict is not None:
         # Once, here: the run's table and the set's copy of it are this one.
         result.winner = with_verdict(result.winner, verdict)
+    # A Ctrl-C (or SIGTERM) now waits for the outputs: a run folder holds all of them or, if
+    # the stop came before, none of this run's.
+    writing = GentleStop(insists=False)
+    with writing:
+        written = write_run(job, result, verdict, baselines)
+    stopped = result.interrupted or writing.requested
+    done = counted - result.counted_before
+    if not quiet:
+        print(
+            f"{label}{done} trials in {result.seconds:.1f} s (+{result.eval_seconds:.1f} s to measure "
+            f"the top {len(result.top)} from {PLAY_REST})"
+            f"{' - interrupted, kept what was done' if stopped else ''}"
+        )
+    if result.winner is None:
+        return Outcome(None, (), True)
+    lines = tuple(verdict.lines()) if verdict else ()
+    for line in lines:
+        print(f"{label}{line}")
+    if not quiet:
+        for p in written:
+            print(f"{label}wrote {p}")
+    return Outcome(result.winner, lines, stopped)
+
+
+def write_run(
+    job: Job, result: SearchResult, verdict: Verdict | None, baselines: Baselines | None
+) -> list[Path]:
+    """Every output of a run: tables, summary, figures, artifacts and its report."""
+    cfg = job.cfg
     written = write_outputs(cfg, result, verdict)
     if result.winner is not None:
         draw_fan(
@@ -390,22 +420,7 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
         assert baselines is not None
         written.extend(save_artifacts(cfg, result, baselines))
         written.append(build_search_report(cfg.out))
-    done = counted - result.counted_before
-    if not quiet:
-        print(
-            f"{label}{done} trials in {result.seconds:.1f} s (+{result.eval_seconds:.1f} s to measure "
-            f"the top {len(result.top)} from {PLAY_REST})"
-            f"{' - interrupted, kept what was done' if result.interrupted else ''}"
-        )
-    if result.winner is None:
-        return Outcome(None, (), True)
-    lines = tuple(verdict.lines()) if verdict else ()
-    for line in lines:
-        print(f"{label}{line}")
-    if not quiet:
-        for p in written:
-            print(f"{label}wrote {p}")
-    return Outcome(result.winner, lines, result.interrupted)
+    return written
 
 
 def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Baselines]:

@@ -15,13 +15,17 @@ from typing import Any
 
 
 class GentleStop:
-    def __init__(self) -> None:
+    """``insists``: whether a second SIGINT raises at once. Not while a run's outputs are being
+    written (``insists=False``): they are written whole, and the stop comes after them."""
+
+    def __init__(self, insists: bool = True) -> None:
         self.requested = False
+        self.insists = insists
         self._previous: Any = None
         self._installed = False
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
-        if self.requested:
+        if self.requested and self.insists:
             raise KeyboardInterrupt
         self.requested = True
 

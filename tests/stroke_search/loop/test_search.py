@@ -408,3 +408,29 @@ def test_a_resume_from_elsewhere_does_not_start_a_relative_sqlite_study_again(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "names no database file from here" in err[0]
     assert not (tmp_path / "b" / "rel.db").exists()
+
+
+@pytest.mark.slow
+def test_a_stop_while_the_outputs_are_written_waits_for_them(tmp_path, monkeypatch, capsys):
+    """Ctrl-C and SIGTERM in the middle of writing a run's outputs: all of them are written,
+    then the command stops (exit 130)."""
+    import os
+    import signal
+
+    import stroke_search.commands.search as cmd
+
+    real_save = cmd.save_artifacts
+
+    def interrupted_save(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGINT)  # the second would insist during the search
+        return real_save(*args, **kwargs)
+
+    monkeypatch.setattr(cmd, "save_artifacts", interrupted_save)
+    out = tmp_path / "run"
+    code = main([*TINY, "--target", "left", "--out", str(out), "--quiet"])
+    assert code == 130
+    for name in ("summary.json", "film.npz", "rollouts.npz", "winner_paths.png"):
+        assert (out / name).is_file(), name
+    assert (out / "report" / "index.html").is_file()
+    assert (out / "strokes" / "search_left.json").is_file()
