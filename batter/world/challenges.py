@@ -24,7 +24,7 @@ import numpy as np
 from batter.base.errors import BatterError, choose
 from batter.world import tx90l
 from batter.world.camera import CameraNoise
-from batter.world.terrain import MAX_BUMP_HEIGHT, MAX_TILT_DEG, MIN_BUMP_HEIGHT, Terrain
+from batter.world.terrain import MAX_TILT_DEG, Terrain, check_bump_height
 
 MAX_BIAS_PX = 20.0
 MAX_TAIL_PX = 10.0
@@ -58,11 +58,7 @@ class Challenge:
         check("camera tail scale", self.camera_tail_px, 0.0, MAX_TAIL_PX, "px")
         check("encoder offset", self.encoder_offset, 0.0, MAX_ENCODER_OFFSET, "rad")
         check("ground tilt", self.ground_tilt_deg, 0.0, MAX_TILT_DEG, "deg")
-        check("bump height", self.ground_bump_height, 0.0, MAX_BUMP_HEIGHT, "m")
-        if 0 < self.ground_bump_height < MIN_BUMP_HEIGHT:
-            raise BatterError(
-                f"bump height {self.ground_bump_height} m must be 0 or at least {MIN_BUMP_HEIGHT} m"
-            )
+        check_bump_height(self.ground_bump_height)
 
     @property
     def camera(self) -> CameraNoise:

@@ -41,6 +41,16 @@ MIN_BUMP_HEIGHT = 1e-5
 """Bumps lower than this are none (m): a cap of radius 0.3 m and this height is a sphere
 4.5 km in radius, whose contact distances still resolve to 1e-12 m; at 1e-200 m MuJoCo cannot
 make a contact frame at all."""
+
+
+def check_bump_height(h: float) -> None:
+    """A BatterError unless ``h`` (m) is 0 or within MIN_BUMP_HEIGHT..MAX_BUMP_HEIGHT."""
+    if not (math.isfinite(h) and (h == 0 or MIN_BUMP_HEIGHT <= h <= MAX_BUMP_HEIGHT)):
+        raise BatterError(
+            f"bump height {h} m must be 0 or within {MIN_BUMP_HEIGHT}..{MAX_BUMP_HEIGHT} m"
+        )
+
+
 GRAVITY = 9.81
 """Magnitude of gravity (m/s^2), as in scene.xml."""
 _PARKED_Z = -50.0
@@ -96,12 +106,7 @@ class Terrain:
         """A random terrain: ``tilt_deg`` falling in a random direction, and ``N_BUMPS`` bumps
         up to ``bump_height`` (m) high, 0.1 to 0.3 m in radius, off the pad. The number of
         draws is fixed, so one seed gives one terrain whatever the magnitudes."""
-        if not (math.isfinite(bump_height) and 0 <= bump_height <= MAX_BUMP_HEIGHT):
-            raise BatterError(f"bump height {bump_height} m must be within 0..{MAX_BUMP_HEIGHT}")
-        if 0 < bump_height < MIN_BUMP_HEIGHT:
-            raise BatterError(
-                f"bump height {bump_height} m must be 0 or at least {MIN_BUMP_HEIGHT}"
-            )
+        check_bump_height(bump_height)
         azimuth = float(rng.uniform(-math.pi, math.pi))
         u = rng.uniform(0.0, 1.0, size=(N_BUMPS, 4))
         (x0, x1), (y0, y1) = BUMP_AREA

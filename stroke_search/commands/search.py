@@ -40,7 +40,7 @@ from stroke_search.loop.search import (
     write_outputs,
 )
 from stroke_search.loop.study import open_storage, peek_study, sqlite_file
-from stroke_search.loop.targets import SET_TARGETS, is_target, parse_target, parse_targets
+from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
 from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
 from stroke_search.reports.figures import draw_fan, fan_data
@@ -293,10 +293,8 @@ def _set_targets(root: RunFolder) -> list[tuple[str, float]]:
         raise BatterError(f"{path} is damaged: {e}") from None
     if not targets:
         raise BatterError(f"{path} is damaged: it names no target")
-    for name, y in targets:
-        # Each names a folder inside the set's and a table: one the set itself would make.
-        if not is_target(name, y):
-            raise BatterError(f"{path} is damaged: target {name!r} at y {y} is not one of ours")
+    # Each target is checked, as every config's is, when its SearchConfig is made: before its
+    # folder is looked into or written.
     return targets
 
 

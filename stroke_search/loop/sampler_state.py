@@ -42,6 +42,11 @@ def _generators(sampler: object, prefix: str = "") -> dict[str, np.random.Random
     return out
 
 
+def _count(study: optuna.Study) -> int:
+    # Every batch: counted without copying every trial (``study.trials`` deep-copies them).
+    return len(study.get_trials(deepcopy=False))
+
+
 def save(study: optuna.Study) -> None:
     """Keep the sampler's generators' states in ``study``, with its trial count."""
     states = {}
@@ -49,13 +54,13 @@ def save(study: optuna.Study) -> None:
         kind, keys, pos, has_gauss, gauss = rng.get_state(legacy=True)
         states[path] = [kind, [int(k) for k in keys], int(pos), int(has_gauss), float(gauss)]
     if states:
-        study.set_user_attr(ATTR, {"trials": len(study.trials), "states": states})
+        study.set_user_attr(ATTR, {"trials": _count(study), "states": states})
 
 
 def restore(study: optuna.Study) -> bool:
     """Whether the states saved in ``study`` were restored (see the module's docstring)."""
     saved: Any = study.user_attrs.get(ATTR)
-    if not isinstance(saved, dict) or saved.get("trials") != len(study.trials):
+    if not isinstance(saved, dict) or saved.get("trials") != _count(study):
         return False
     gens = _generators(study.sampler)
     states = saved.get("states")

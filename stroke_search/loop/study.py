@@ -6,6 +6,7 @@ import re
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import optuna
 from optuna.distributions import FloatDistribution, IntDistribution
@@ -54,12 +55,8 @@ def public_url(url: str) -> str:
     with whatever stands between ``user:`` and ``@`` cut."""
     if "@" not in url:
         return url
-    from sqlalchemy.engine import make_url
-    from sqlalchemy.exc import ArgumentError
-
-    try:
-        parsed = make_url(url)
-    except (ArgumentError, ValueError):
+    parsed = _parsed(url)
+    if parsed is None:
         return re.sub(r"(//[^:/@]*):[^@/]*@", r"\1@", url)
     if parsed.password is None:
         return url
@@ -137,18 +134,20 @@ def open_storage(
                 break
             time.sleep(0.2 * (attempt + 1))
     first = str(last).strip().splitlines()[0] if last and str(last).strip() else type(last).__name__
-    secret = _password(url)
+    parsed = _parsed(url)
+    secret = parsed.password if parsed is not None else None
     if secret:
         first = first.replace(secret, "***")
     raise StorageError(f"cannot open storage {shown}: {first}")
 
 
-def _password(url: str) -> str | None:
+def _parsed(url: str) -> Any:
+    """SQLAlchemy's reading of a storage URL (``sqlalchemy.engine.URL``), None if it has none."""
     from sqlalchemy.engine import make_url
     from sqlalchemy.exc import ArgumentError
 
     try:
-        return make_url(url).password
+        return make_url(url)
     except (ArgumentError, ValueError):
         return None
 
