@@ -15,8 +15,11 @@ Two phases keep it fast without changing the physics that matters:
    search that leaves about a tenth of the ball-only steps, with the same outcomes and
    crossings within a tenth of a millimetre (tests).
 
-Both phases run in chunks through ``mujoco.rollout``, one MjData per thread, dropping the
-rollouts that have finished.
+Both phases run in chunks through ``mujoco.rollout``, dropping the rollouts that have
+finished. The batch's rows are dealt into one lane per core, each lane a Python thread with its
+own MjData: MuJoCo releases the GIL while it simulates, so one lane's referee (numpy, between
+chunks) runs while the other lanes simulate, and no core waits for it. A row's figures do not
+depend on its lane (a test compares one lane with two, bit for bit).
 
 Uneven ground (an engine built with ``ground=True``): every rollout's models carry its
 terrain's bumps, and a ball off the level pad around its start feels the slope as rotated
@@ -27,6 +30,7 @@ model at chunk boundaries, so chunks are kept short there (``GROUND_CHUNK``).
 from __future__ import annotations
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import mujoco.rollout
@@ -87,7 +91,12 @@ class RolloutEngine:
         ground: bool = False,
         close_rolling: bool = True,
         program_reach: bool = True,
+        lanes: bool = True,
     ) -> None:
+        self.lanes = lanes
+        """Whether a batch's rows are dealt into one lane (Python thread) per core, rather than
+        simulated by one call across all cores with the referee between calls (the same
+        figures either way; the lanes keep the cores busy while the referee works)."""
         self.close_rolling = close_rolling
         """Whether a rolling ball's path is closed in closed form (``rolling``) rather than
         simulated to its end."""
@@ -197,18 +206,50 @@ class RolloutEngine:
         reach = [
             arm_reach.setpoint_reach(self.model, prog, sub, horizon, SHOULDER) for prog in programs
         ]
-        self._phase_one(
-            models,
-            ctrl,
-            state0,
-            tracker,
-            n_r,
-            np.repeat(start, n_r),
-            (np.array([r[0] for r in reach]), np.array([r[1] for r in reach])),
-            np.array([p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]),
-            gravity[:, :2],
+        reaches = (np.array([r[0] for r in reach]), np.array([r[1] for r in reach]))
+        margins = np.array(
+            [p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]
         )
-        self._phase_two(ball_models, tracker, n_r, gravity, _closable(perturbations))
+        closable = _closable(perturbations)
+
+        def lane(
+            rows: np.ndarray, datas: list[mujoco.MjData], ball_datas: list[mujoco.MjData]
+        ) -> tuple[int, int]:
+            arm = self._phase_one(
+                models,
+                ctrl,
+                state0,
+                tracker,
+                n_r,
+                np.repeat(start, n_r),
+                reaches,
+                margins,
+                gravity[:, :2],
+                rows,
+                datas,
+            )
+            ball = self._phase_two(ball_models, tracker, n_r, gravity, closable, rows, ball_datas)
+            return arm + ball, ball
+
+        # One lane of rows per core, each in its own thread with its own MjData: while one
+        # lane's chunk is simulated (MuJoCo releases the GIL), another's referee runs, so the
+        # referee's arithmetic no longer leaves the cores idle between chunks. Rows are
+        # independent, so a row's figures do not depend on its lane.
+        n_lanes = min(self.threads, b) if self.lanes else 1
+        if n_lanes == 1:
+            counts = [lane(np.arange(b), self._datas, self._ball_datas)]
+        else:
+            with ThreadPoolExecutor(n_lanes) as pool:
+                counts = list(
+                    pool.map(
+                        lane,
+                        [np.arange(k, b, n_lanes) for k in range(n_lanes)],
+                        [self._datas[k : k + 1] for k in range(n_lanes)],
+                        [self._ball_datas[k : k + 1] for k in range(n_lanes)],
+                    )
+                )
+        self.steps += sum(c[0] for c in counts)
+        self.ball_steps += sum(c[1] for c in counts)
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
 
     def _models_for(
@@ -280,8 +321,11 @@ class RolloutEngine:
         reach: tuple[np.ndarray, np.ndarray],
         margins: np.ndarray,
         slope: np.ndarray,
-    ) -> None:
-        """The arm and the ball together, until the arm can no longer touch the ball.
+        rows: np.ndarray,
+        datas: list[mujoco.MjData],
+    ) -> int:
+        """The arm and the ball together, until the arm can no longer touch the ball, for
+        ``rows`` of the batch, simulated with ``datas``; returns the physics steps taken.
 
         ``reach`` is each program's setpoints' reach per step and the most they will reach
         from then on (``arm_reach``), each (programs, horizon); ``margins`` each
@@ -295,8 +339,9 @@ class RolloutEngine:
         nq = m.nq
         qa = 1 + self.index.ball_qpos
         va = 1 + nq + self.index.ball_qvel
-        active = np.flatnonzero(~tr.done)
+        active = rows[~tr.done[rows]]
         state = state0[active]
+        steps = 0
         t0 = 0  # steps since each row's own swing start
         warm = np.zeros((len(active), m.nv))
         while active.size and t0 < ctrl.shape[1]:
@@ -304,12 +349,12 @@ class RolloutEngine:
             pad = ground.on_pad(state[:, qa : qa + 2]) if self.ground else None
             out, sens = mujoco.rollout.rollout(
                 [models[k % n_r][0 if pad is None or pad[i] else 1] for i, k in enumerate(active)],
-                self._datas,
+                datas,
                 state,
                 ctrl[active, t0 : t0 + n],
                 initial_warmstart=warm,
             )
-            self.steps += out.shape[0] * n
+            steps += out.shape[0] * n
             tr.diverge(active, _diverged(state, out, m.opt.timestep))
             ball = out[:, :, qa : qa + 3]
             vel = out[:, :, va : va + 3]
@@ -351,6 +396,7 @@ class RolloutEngine:
             warm = np.zeros((len(active), m.nv))
             t0 += n
         tr.finish_timeouts(active)
+        return steps
 
     def _phase_two(
         self,
@@ -359,13 +405,17 @@ class RolloutEngine:
         n_r: int,
         gravity: np.ndarray,
         closable: np.ndarray,
-    ) -> None:
-        """The ball alone, from its handoff to its end. Per perturbation j, ``gravity[j]`` is
+        rows: np.ndarray,
+        datas: list[mujoco.MjData],
+    ) -> int:
+        """The ball alone, from its handoff to its end, for ``rows`` of the batch, simulated
+        with ``datas``; returns the physics steps taken. Per perturbation j, ``gravity[j]`` is
         its ball-only model's gravity (m/s^2) and ``closable[j]`` its ball's contact margin (m)
         if a rolling ball's path may be closed in it (``rolling``), else NaN."""
-        active = np.flatnonzero(tr.handed & ~tr.done)
+        active = rows[tr.handed[rows] & ~tr.done[rows]]
+        steps = 0
         if not active.size:
-            return
+            return steps
         bm = self.ball_model
         body = bm.body("ball").id
         mass, inertia = float(bm.body_mass[body]), float(bm.body_inertia[body][0])
@@ -382,13 +432,12 @@ class RolloutEngine:
         while active.size:
             out, _ = mujoco.rollout.rollout(
                 [models[k % n_r] for k in active],
-                self._ball_datas,
+                datas,
                 state,
                 np.zeros((len(active), chunk, nu)),
                 nstep=chunk,
             )
-            self.steps += out.shape[0] * chunk
-            self.ball_steps += out.shape[0] * chunk
+            steps += out.shape[0] * chunk
             tr.diverge(active, _diverged(state, out, bm.opt.timestep))
             tr.observe_ball_steps(active, t_step, out[:, :, 1:4], out[:, :, 8:11])
             t_step = t_step + chunk
@@ -407,6 +456,7 @@ class RolloutEngine:
             tr.finish_timeouts(active[over & ~tr.done[active]])
             keep = ~tr.done[active] & ~over
             active, state, t_step = active[keep], out[keep, -1], t_step[keep]
+        return steps
 
     def _close(
         self,

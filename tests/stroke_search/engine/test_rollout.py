@@ -143,3 +143,24 @@ def test_a_rollouts_time_limit_counts_from_its_swing():
     # The same stroke after a longer setup (the arm arrives at its prestroke pose otherwise
     # settled, so paths differ by millimetres and times by tens of milliseconds).
     assert np.abs(np.mean(b.cross_t - a.cross_t) - setup_gap) < 0.1
+
+
+@pytest.mark.parametrize("preset", ["default", "all"])
+def test_a_rollouts_figures_do_not_depend_on_its_lane(preset):
+    """Rows are dealt into one lane per thread; three lanes give the figures of one call
+    across three threads, bit for bit, and count the same steps (three lanes deal each
+    stroke's rollouts into all of them)."""
+    specs = hand_specs()
+    ground = get_preset(preset).has_ground
+    one = RolloutEngine(rest=tx90l.HOME, ground=ground, threads=3, lanes=False)
+    three = RolloutEngine(rest=tx90l.HOME, ground=ground, threads=3)
+    perts = one.perturbations(8, get_preset(preset), 5)
+    starts = [s.swing_start for s in specs]
+    a = one.run(programs(specs), perts, starts)
+    b = three.run(programs(specs), perts, starts)
+    for x, y in zip(a, b, strict=True):
+        for field in ("cross_t", "cross_y", "speed", "contact_t", "limit_time", "floor_contact"):
+            assert np.array_equal(getattr(x, field), getattr(y, field), equal_nan=True), field
+        assert np.array_equal(x.outcome, y.outcome)
+        assert all(np.array_equal(p, q) for p, q in zip(x.paths, y.paths, strict=True))
+    assert (one.steps, one.ball_steps) == (three.steps, three.ball_steps) > (0, 0)
