@@ -182,7 +182,8 @@ def _search(
 def bench_engine() -> None:
     """The rollout engine's shortcuts (a rolling ball's path in closed form, the ball leaving
     the arm's part once its program cannot reach it) against simulating every rollout to its
-    end, on one batch: 24 random strokes of the search's space, 32 rollouts each."""
+    end, on one batch: 24 random strokes of the search's space, 32 rollouts each; and the
+    batch's rows in one lane per core against one call across the cores at a time."""
     from stroke_search.engine.measure import programs
     from stroke_search.engine.noise import get_preset
     from stroke_search.engine.rollout import RolloutEngine
@@ -190,11 +191,12 @@ def bench_engine() -> None:
 
     specs = random_strokes(24, 0)
     figures = {}
-    for shortcuts in (False, True):
+    for shortcuts, lanes in ((False, True), (True, False), (True, True)):
         eng = RolloutEngine(
             rest=specs[0].waypoints["postrecovery"],
             close_rolling=shortcuts,
             program_reach=shortcuts,
+            lanes=lanes,
         )
         perts = eng.perturbations(32, get_preset("default"), 0)
 
@@ -204,8 +206,9 @@ def bench_engine() -> None:
             return 1.0 / (time.perf_counter() - t)
 
         rate = best_of(3, batch)
-        figures[shortcuts] = (1.0 / rate, eng.steps / 3, eng.ball_steps / 3)
-    (t0, s0, b0), (t1, s1, b1) = figures[False], figures[True]
+        figures[shortcuts, lanes] = (1.0 / rate, eng.steps / 3, eng.ball_steps / 3)
+    (t0, s0, b0), (t1, s1, b1) = figures[False, True], figures[True, True]
+    t_one = figures[True, False][0]
     emit("engine_batch_simulated_to_the_end", t0, "s")
     emit("engine_batch_steps_simulated_to_the_end", s0, "steps")
     emit("engine_batch_ball_only_steps_simulated_to_the_end", b0, "steps")
@@ -214,6 +217,8 @@ def bench_engine() -> None:
     emit("engine_batch_ball_only_steps", b1, "steps")
     emit("engine_batch_vs_simulated_to_the_end", t1 / t0, "ratio")
     emit("engine_batch_steps_vs_simulated_to_the_end", s1 / s0, "ratio")
+    emit("engine_batch_one_call_across_cores", t_one, "s")
+    emit("engine_batch_lanes_vs_one_call", t1 / t_one, "ratio")
 
 
 def bench_search() -> None:

@@ -235,17 +235,18 @@ class RolloutEngine:
         # lane's chunk is simulated (MuJoCo releases the GIL), another's referee runs, so the
         # referee's arithmetic no longer leaves the cores idle between chunks. Rows are
         # independent, so a row's figures do not depend on its lane.
-        n_lanes = min(self.threads, b) if self.lanes else 1
-        if n_lanes == 1:
+        if not self.lanes:
             counts = [lane(np.arange(b), self._datas, self._ball_datas)]
         else:
-            with ThreadPoolExecutor(n_lanes) as pool:
+            n_lanes = min(self.threads, b)
+            dealt = [np.arange(k, b, n_lanes) for k in range(n_lanes)]
+            with ThreadPoolExecutor(len(dealt)) as pool:
                 counts = list(
                     pool.map(
                         lane,
-                        [np.arange(k, b, n_lanes) for k in range(n_lanes)],
-                        [self._datas[k : k + 1] for k in range(n_lanes)],
-                        [self._ball_datas[k : k + 1] for k in range(n_lanes)],
+                        dealt,
+                        [self._datas[k : k + 1] for k in range(len(dealt))],
+                        [self._ball_datas[k : k + 1] for k in range(len(dealt))],
                     )
                 )
         self.steps += sum(c[0] for c in counts)
