@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt
 
 from batter.base.atomic import save_figure, write_text
 from batter.strokes.table import DEFAULT_DIR, load, load_dir
-from batter.world.physics import PARAMETERS
+from batter.world.physics import DEFAULT_PARAMS, PARAMETERS
 from stroke_search.engine.measure import measure
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.world_paths import WorldRollouts
@@ -68,7 +68,7 @@ def worlds(out: Path, trials: int) -> None:
         ratio = launch_ratio(world, [tables[n] for n in FIT + HELD])
         shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), 7)
         held = split_holdout(shots, ",".join(HELD))
-        r = run_calibration(shots, tables, tuple(PARAMETERS), held, FitSettings(trials=trials))
+        r = run_calibration(shots, tables, DEFAULT_PARAMS, held, FitSettings(trials=trials))
         c, s = r.calibration, r.summary
         d = out / name
         write_physics(d / "physics.json", physics_json(c, list(r.errors), s, {"world": changes}))

@@ -188,6 +188,16 @@ PARAMETERS = {
 }
 """What a calibration can fit, in the order reports list them."""
 
+DEFAULT_PARAMS = ("bat_restitution", "floor_restitution", "floor_friction", "servo_gain")
+"""What ``batter-calibrate`` fits unless told otherwise (``--params all`` fits all seven): how
+fast the ball leaves the bat (its restitution, the servo's lag) and how the floor takes it.
+Bat friction, rolling resistance and contact stiffness stay at our values: nine shots of three
+strokes do not pin seven parameters down in a world this chaotic. Over four synthetic worlds
+and two draws of their shots never looked at while choosing (shot seeds 21, 22), these four
+predicted the held-out strokes' goal-line y to 1.9 cm on the mean (worst 3.7) and their time
+to 0.084 s, 5 fits of 8 generalizing, against 4.5 cm (worst 11.3), 0.116 s and 4 of 8 for all
+seven (docs/calibration.md)."""
+
 
 def scale_servo(model: mujoco.MjModel, factor: float) -> None:
     """Multiply the arm's servo gains kp and kd by ``factor``, in place (as noise presets do:

@@ -1,7 +1,7 @@
 """``batter-calibrate``: fit our world's physics to ball paths seen elsewhere, and the
 observations it fits.
 
-batter-calibrate OBS.csv --strokes DIR [--params all|NAME,...] [--holdout auto|none|STROKE,...]
+batter-calibrate OBS.csv --strokes DIR [--params default|all|NAME,...] [--holdout auto|none|STROKE,...]
                  [--out DIR] [--trials N] [--draws K] [--jitter MM] [--seed N] [--quiet]
 batter-calibrate convert TRACE.csv --report DIR --out OBS.csv [--strokes DIR] [--prefix P]
 batter-calibrate synth --strokes DIR --out OBS.csv [--set NAME=VALUE ...] [--only STROKE,...]
@@ -27,7 +27,7 @@ from batter.base.errors import BatterError
 from batter.base.reading import read_text
 from batter.play.observations import parse_observations, write_observations
 from batter.strokes.table import StrokeTable, load_dir
-from batter.world.physics import PARAMETERS
+from batter.world.physics import DEFAULT_PARAMS, PARAMETERS
 
 if TYPE_CHECKING:
     from stroke_search.loop.calib_holdout import Summary
@@ -49,8 +49,9 @@ def fit_parser() -> ArgumentParser:
     ap.add_argument("--strokes", type=Path, required=True, help="the stroke tables played")
     ap.add_argument(
         "--params",
-        default="all",
-        help=f"parameters to fit, comma-separated, or all ({', '.join(PARAMETERS)})",
+        default="default",
+        help=f"parameters to fit: default ({', '.join(DEFAULT_PARAMS)}), "
+        f"all ({', '.join(PARAMETERS)}), or NAME,NAME",
     )
     ap.add_argument(
         "--holdout",
@@ -138,6 +139,8 @@ def _jitter(mm: float) -> float:
 def parse_params(text: str) -> tuple[str, ...]:
     if text.strip() == "all":
         return tuple(PARAMETERS)
+    if text.strip() == "default":
+        return DEFAULT_PARAMS
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     for n in names:
         if n not in PARAMETERS:

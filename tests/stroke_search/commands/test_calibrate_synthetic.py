@@ -5,8 +5,8 @@ Three shipped strokes are fitted (search_center, search_right, search_y+0.35), t
 out (search_y+0.80, search_y-0.35, search_y-0.80), three shots each, seen by a camera with 1 cm
 of noise on every coordinate, each shot's ball placed within 1 mm (a field's own scatter). The
 fits here predict with 2 rollouts per stroke and world, the command's default is 4: CI's time.
-What is asserted is what the calibrated world predicts and which way each changed parameter
-moved.
+They fit the command's default parameters (``DEFAULT_PARAMS``). What is asserted is what the
+calibrated world predicts and which way each changed parameter moved.
 """
 
 import dataclasses
@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from batter.strokes.table import load_dir
-from batter.world.physics import PARAMETERS, read_physics
+from batter.world.physics import DEFAULT_PARAMS, PARAMETERS, read_physics
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_file import physics_json, write_physics
 from stroke_search.loop.calib_fit import FitSettings
@@ -55,7 +55,7 @@ def calibrated(changes: dict[str, float], rate: float, tables) -> CalibrationRun
     world = changed_world(changes)
     shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), seed=7)
     held = split_holdout(shots, ",".join(HELD))
-    return run_calibration(shots, tables, tuple(PARAMETERS), held, SETTINGS, draws=2)
+    return run_calibration(shots, tables, DEFAULT_PARAMS, held, SETTINGS, draws=2)
 
 
 @pytest.fixture(scope="module")
@@ -72,12 +72,13 @@ def _moved_toward(run: CalibrationRun, changes: dict[str, float]) -> None:
 
 def test_slow_world(slow, tables):
     """The fit finds the slow world's dead bat and lagging servo; what it predicts for strokes
-    it has not seen is a draw. Nine fits (fit seeds 0 to 2, each with three versions of the
-    rollouts or the shipped strokes) predicted the held-out strokes' time at the goal line
+    it has not seen is a draw. Nine fits of all seven parameters (fit seeds 0 to 2, each with
+    three versions of the rollouts or the shipped strokes) predicted the held-out strokes' time at the goal line
     within 0.05 to 0.28 s (0.97 s before) and their goal-line y within 0.9 to 8.4 cm (8 to
     11 cm before): the goal of 0.05 s and 5 cm holds for some fits only (docs/calibration.md).
     What every one did is asserted: the timing error cut at least threefold, no held-out stroke
-    worse than before, and y no worse than before by more than the camera's 1 cm."""
+    worse than before, and y no worse than before by more than the camera's 1 cm. The default
+    four parameters do the same here (8.2 -> 6.7 cm, 0.97 -> 0.05 s, at 2 draws)."""
     assert launch_ratio(changed_world(SLOW), _strokes(tables)) == pytest.approx(0.6, abs=0.05)
     c, s = slow.calibration, slow.summary
     assert c.fitted.rms_m < c.nominal.rms_m / 10  # 96 cm off in our world
