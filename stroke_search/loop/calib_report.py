@@ -23,6 +23,7 @@ from batter.base.atomic import save_figure
 from batter.base.htmlpage import write_page
 from batter.play.observations import Shot
 from batter.world.model import GOAL_LINE_X
+from batter.world.physics import PARAMETERS
 from stroke_search.engine.world_paths import Prediction
 from stroke_search.loop.calib_fit import Calibration
 from stroke_search.loop.calib_holdout import ShotError, Summary
@@ -181,6 +182,16 @@ def build_report(
         f"<td>{_f(e.rms_before)}</td><td>{_f(e.rms_after)}</td></tr>"
         for e in errors
     )
+    fitted = {p.name for p in c.parameters}
+    kept = ", ".join(
+        f"{n} {_f(q.nominal, 4)} {q.unit}" for n, q in PARAMETERS.items() if n not in fitted
+    )
+    unfitted = (
+        f"<p>Not fitted, at our values: {kept} (<code>--params</code> names them, "
+        "<code>--params all</code> fits all seven).</p>"
+        if kept
+        else ""
+    )
     sv = ", ".join(f"{v:.3g}" for v in c.singular_values)
     weak = ", ".join(f"{p.name} {v:+.2f}" for p, v in zip(c.parameters, c.weakest, strict=True))
     body = f"""
@@ -197,6 +208,7 @@ def build_report(
 <h2>Parameters</h2>
 <table><tr><th>parameter</th><th>world</th><th>estimate</th><th>ours</th><th>sigma</th>
 <th>Jacobian</th><th>bootstrap</th><th>search</th><th>probes</th><th>determined</th></tr>{rows}</table>
+{unfitted}
 <p>Singular values of the data Jacobian (unit space, over the residuals' sigma): {sv}.
 Weakest direction: {weak}.</p>
 <h2>Paths</h2>

@@ -13,7 +13,7 @@ from batter.base.errors import BatterError
 from batter.play.observations import read_observations
 from batter.play.trace_shots import convert
 from batter.strokes.table import DEFAULT_DIR, load_dir
-from batter.world.physics import WorldPhysics
+from batter.world.physics import PARAMETERS, WorldPhysics
 from stroke_search.commands.calibrate import main as calibrate_main
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_holdout import observed_crossing
@@ -151,8 +151,13 @@ def test_a_fit_says_whether_it_predicts_its_held_out_shots(tmp_path, capsys):
     worse = held["y_after"] > held["y_before"] + 0.01 or held["t_after"] > held["t_before"] + 0.02
     assert held["generalizes"] is (not worse)
     err = capsys.readouterr().err
-    assert ("does not generalize" in (out / "report" / "index.html").read_text()) == worse
+    page = (out / "report" / "index.html").read_text()
+    assert ("does not generalize" in page) == worse
     assert ("warning: the calibrated world predicts the held-out shots worse" in err) == worse
+    # The six parameters not fitted are named with the values the fitted world keeps.
+    kept = page.split("Not fitted, at our values:")[1].split("</p>")[0]
+    assert "floor_friction" not in kept
+    assert all(n in kept for n in PARAMETERS if n != "floor_friction")
 
 
 def test_a_play_report_whose_shot_names_no_stroke_is_refused(game, tmp_path):
