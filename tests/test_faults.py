@@ -80,11 +80,13 @@ def _study(out, name):
 def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     out = tmp_path / "run"
     name = SearchConfig("center", 0.0, 1, rollouts=4).study_name
-    cmd = [sys.executable, "-m", "stroke_search", "--target", "center", "--trials", "60"]
+    # Enough trials that the kill (after eight) comes long before the end however fast the
+    # search runs: the test's own reads of the journal between polls take longer as it grows.
+    cmd = [sys.executable, "-m", "stroke_search", "--target", "center", "--trials", "150"]
     cmd += ["--rollouts", "4", "--batch", "2", "--out", str(out), "--quiet"]
-    # Sixty trials of four rollouts may find nothing that scores from READY, and the resumed
-    # sampler draws other points than an unbroken run would: start from the shipped stroke, so
-    # that what this test sees is the kill and the resume, not the luck of a short search.
+    # A short search of four rollouts a trial may find nothing that scores from READY, and the
+    # resumed sampler draws other points than an unbroken run would: start from the shipped
+    # stroke, so that what this test sees is the kill and the resume, not a short search's luck.
     cmd += ["--warm-start", str(ROOT / "strokes")]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 240
@@ -100,7 +102,7 @@ def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     assert len(before) >= 8, "the search made too little progress to test a kill"
     killed = _study(out, name)
     done = {t.number: (t.value, t.params) for t in killed.get_trials(states=(TrialState.COMPLETE,))}
-    assert len(done) < 60
+    assert len(done) < 150
     # Nothing a reader could load is half-written: every JSON there parses.
     for f in out.rglob("*.json"):
         json.loads(f.read_text())
@@ -109,7 +111,7 @@ def test_kill_9_then_resume_loses_no_completed_trial(tmp_path):
     study = _study(out, name)
     after = {t.number: (t.value, t.params) for t in study.get_trials(states=(TrialState.COMPLETE,))}
     assert all(after[n] == v for n, v in done.items())  # no completed trial lost or changed
-    assert workers.counted(study) == 60
+    assert workers.counted(study) == 150
     assert not study.get_trials(states=(TrialState.RUNNING,))
     lost = [t for t in study.trials if t.state == TrialState.FAIL]
     assert all(t.user_attrs.get("reason") == "worker lost" for t in lost)

@@ -23,7 +23,7 @@ from stroke_search.engine.noise import Perturbation, get_preset
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RULES, RolloutEngine
 from stroke_search.engine.world_noise import world_perturbations
-from stroke_search.loop import sampler_state, workers
+from stroke_search.loop import journal, sampler_state, workers
 from stroke_search.loop.candidates import Candidate, CandidateBuilder, StrokeParams
 from stroke_search.loop.config import PLAY_REST, RESTS, SearchConfig
 from stroke_search.loop.cost import CostTerms, CostWeights, rollout_costs, stroke_cost
@@ -231,6 +231,7 @@ def run_search(
                 )
             workers.reclaim_stale(study)
             sampler_state.save(study)
+            journal.sync(storage)
             if progress is not None:
                 progress(workers.counted(study), cfg.trials, _best(study))
         if stop.requested:
@@ -243,6 +244,7 @@ def run_search(
             study.tell(trial, state=TrialState.FAIL)
     finally:
         stop.restore()
+    journal.sync(storage)
     seconds = time.perf_counter() - t0
     stats = {
         "ik_seconds_per_solve": ik_time / max(ik_solves, 1),

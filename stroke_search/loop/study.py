@@ -89,10 +89,10 @@ def _in_memory(url: str) -> bool:
 def open_storage(
     url: str | None, run_dir: Path, repair: bool = True
 ) -> optuna.storages.BaseStorage:
-    """A journal file in the run folder by default; otherwise an RDB (sqlite, postgresql)."""
+    """A journal file in the run folder by default (``journal.JournalFile``: a search syncs it
+    once a batch); otherwise an RDB (sqlite, postgresql)."""
     if url is None:
-        from optuna.storages.journal import JournalFileBackend
-
+        from stroke_search.loop.journal import JournalFile
         from stroke_search.loop.workers import repair_journal
 
         path = run_dir / JOURNAL_NAME
@@ -102,8 +102,7 @@ def open_storage(
             cut = repair_journal(path) if repair else 0
             if cut:
                 print(f"note: cut {cut} damaged lines off the end of {path}", file=sys.stderr)
-            backend = JournalFileBackend(str(path))
-            return optuna.storages.JournalStorage(backend)
+            return JournalFile(path)
         except OSError as e:
             raise StorageError(f"cannot open journal {path}: {e.strerror or e}") from None
         except ValueError as e:  # optuna's "Invalid log format": not a journal
