@@ -33,7 +33,17 @@ def test_an_installed_wheel_plays_from_another_folder(tmp_path):
         ROOT,
         src,
         ignore=shutil.ignore_patterns(
-            ".venv", ".git", "build", "*.egg-info", "__pycache__", "runs"
+            ".venv",
+            ".git",
+            "build",
+            "*.egg-info",
+            "__pycache__",
+            "runs",
+            # Caches other tests write while this one copies (tests run in parallel).
+            ".mypy_cache",
+            ".ruff_cache",
+            ".pytest_cache",
+            ".hypothesis",
         ),
     )
     wheels = tmp_path / "wheels"

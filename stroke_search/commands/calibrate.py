@@ -145,7 +145,8 @@ def parse_params(text: str) -> tuple[str, ...]:
     for n in names:
         if n not in PARAMETERS:
             raise BatterError(
-                f"--params: unknown parameter {n!r}; choose from {', '.join(PARAMETERS)}"
+                f"--params: unknown parameter {n!r}; give default, all, or names from "
+                f"{', '.join(PARAMETERS)}"
             )
     if not names or len(set(names)) != len(names):
         raise BatterError("--params must name each parameter once")

@@ -19,7 +19,8 @@ Both phases run in chunks through ``mujoco.rollout``, dropping the rollouts that
 finished. The batch's rows are dealt into one lane per core, each lane a Python thread with its
 own MjData: MuJoCo releases the GIL while it simulates, so one lane's referee (numpy, between
 chunks) runs while the other lanes simulate, and no core waits for it. A row's figures do not
-depend on its lane (a test compares one lane with two, bit for bit).
+depend on its lane (a test compares three lanes with one call across three threads, bit for
+bit). A stop ends every lane at its next chunk before it goes on (a test).
 
 Uneven ground (an engine built with ``ground=True``): every rollout's models carry its
 terrain's bumps, and a ball off the level pad around its start feels the slope as rotated
@@ -30,7 +31,8 @@ model at chunk boundaries, so chunks are kept short there (``GROUND_CHUNK``).
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
+import threading
+from concurrent.futures import Future, ThreadPoolExecutor, wait
 
 import mujoco
 import mujoco.rollout
@@ -212,6 +214,8 @@ class RolloutEngine:
         )
         closable = _closable(perturbations)
 
+        halt = threading.Event()
+
         def lane(
             rows: np.ndarray, datas: list[mujoco.MjData], ball_datas: list[mujoco.MjData]
         ) -> tuple[int, int]:
@@ -227,8 +231,11 @@ class RolloutEngine:
                 gravity[:, :2],
                 rows,
                 datas,
+                halt,
             )
-            ball = self._phase_two(ball_models, tracker, n_r, gravity, closable, rows, ball_datas)
+            ball = self._phase_two(
+                ball_models, tracker, n_r, gravity, closable, rows, ball_datas, halt
+            )
             return arm + ball, ball
 
         # One lane of rows per core, each in its own thread with its own MjData: while one
@@ -239,16 +246,27 @@ class RolloutEngine:
             counts = [lane(np.arange(b), self._datas, self._ball_datas)]
         else:
             n_lanes = min(self.threads, b)
-            dealt = [np.arange(k, b, n_lanes) for k in range(n_lanes)]
-            with ThreadPoolExecutor(len(dealt)) as pool:
-                counts = list(
-                    pool.map(
-                        lane,
-                        dealt,
-                        [self._datas[k : k + 1] for k in range(len(dealt))],
-                        [self._ball_datas[k : k + 1] for k in range(len(dealt))],
-                    )
+            pool = ThreadPoolExecutor(n_lanes)
+            lanes = [
+                pool.submit(
+                    lane,
+                    np.arange(k, b, n_lanes),
+                    self._datas[k : k + 1],
+                    self._ball_datas[k : k + 1],
                 )
+                for k in range(n_lanes)
+            ]
+            try:
+                counts = [f.result() for f in lanes]
+            except BaseException:
+                # A stop (Ctrl-C, SIGTERM) or a lane's error: every lane ends at its next
+                # chunk, and none is left running on this engine's MjData when the error
+                # goes on, however often the stop is repeated meanwhile.
+                halt.set()
+                _join(lanes)
+                raise
+            finally:
+                pool.shutdown(wait=False)
         self.steps += sum(c[0] for c in counts)
         self.ball_steps += sum(c[1] for c in counts)
         return [tracker.result(slice(i * n_r, (i + 1) * n_r)) for i in range(n_p)]
@@ -324,9 +342,11 @@ class RolloutEngine:
         slope: np.ndarray,
         rows: np.ndarray,
         datas: list[mujoco.MjData],
+        halt: threading.Event | None = None,
     ) -> int:
         """The arm and the ball together, until the arm can no longer touch the ball, for
-        ``rows`` of the batch, simulated with ``datas``; returns the physics steps taken.
+        ``rows`` of the batch, simulated with ``datas``; returns the physics steps taken. Once
+        ``halt`` is set it stops at the next chunk, its rows unfinished.
 
         ``reach`` is each program's setpoints' reach per step and the most they will reach
         from then on (``arm_reach``), each (programs, horizon); ``margins`` each
@@ -346,6 +366,8 @@ class RolloutEngine:
         t0 = 0  # steps since each row's own swing start
         warm = np.zeros((len(active), m.nv))
         while active.size and t0 < ctrl.shape[1]:
+            if halt is not None and halt.is_set():
+                return steps
             n = min(self.chunk, ctrl.shape[1] - t0)
             pad = ground.on_pad(state[:, qa : qa + 2]) if self.ground else None
             out, sens = mujoco.rollout.rollout(
@@ -408,9 +430,10 @@ class RolloutEngine:
         closable: np.ndarray,
         rows: np.ndarray,
         datas: list[mujoco.MjData],
+        halt: threading.Event | None = None,
     ) -> int:
         """The ball alone, from its handoff to its end, for ``rows`` of the batch, simulated
-        with ``datas``; returns the physics steps taken. Per perturbation j, ``gravity[j]`` is
+        with ``datas``; returns the physics steps taken (stopping like ``_phase_one``). Per perturbation j, ``gravity[j]`` is
         its ball-only model's gravity (m/s^2) and ``closable[j]`` its ball's contact margin (m)
         if a rolling ball's path may be closed in it (``rolling``), else NaN."""
         active = rows[tr.handed[rows] & ~tr.done[rows]]
@@ -431,6 +454,8 @@ class RolloutEngine:
         # or not paths are closed, so that a rollout left to simulate steps the same either way.
         chunk = rolling.WINDOW
         while active.size:
+            if halt is not None and halt.is_set():
+                return steps
             out, _ = mujoco.rollout.rollout(
                 [models[k % n_r] for k in active],
                 datas,
@@ -479,6 +504,16 @@ class RolloutEngine:
         tr.finish_rolling(
             active[rows], t_step[rows], out[rows, -1], found.acceleration, margin[rows]
         )
+
+
+def _join(lanes: list[Future[tuple[int, int]]]) -> None:
+    """Wait until every lane has ended, whatever interrupts the wait."""
+    while True:
+        try:
+            wait(lanes)
+            return
+        except BaseException:  # a repeated Ctrl-C: the lanes still hold the MjData
+            continue
 
 
 def _closable(perturbations: list[Perturbation]) -> np.ndarray:

@@ -8,9 +8,11 @@ after it), but the file is synced once a batch (``JournalFile.sync``, called by 
 
 What is written is in the page cache at once, so other processes on the machine read it at
 once, and a worker killed (even by SIGKILL) loses nothing it appended. Only a crash of the
-machine itself can lose the operations appended since the last sync; its torn or zeroed tail
-is cut off when the journal is opened again (``workers.repair_journal``), and the trials it held
-are run again.
+machine itself can lose the operations appended since the last sync. A torn or zeroed tail is
+then cut off when the journal is opened again (``workers.repair_journal``) and those trials run
+again; but the disk may have kept later pages of the batch and not earlier ones, and a journal
+damaged before good lines is refused (with Optuna's per-operation sync that could happen only
+within one operation's line).
 """
 
 from __future__ import annotations

@@ -159,6 +159,7 @@ def run_search(
     pending: list[optuna.Trial] = []
     failures = 0
     stop = GentleStop()
+    clean = False  # whether the loop ended without an error on its way out
     budget = workers.BudgetReached(study, cfg.trials)
     me = workers.this_worker()
     counted_before = workers.counted(study)
@@ -237,14 +238,20 @@ def run_search(
         if stop.requested:
             # A stop asked for during the last batch: the budget is done, the rest is not.
             raise KeyboardInterrupt
+        clean = True
     except KeyboardInterrupt:
         interrupted = True
         for trial in pending:
             trial.set_user_attr(workers.REASON, "interrupted")
             study.tell(trial, state=TrialState.FAIL)
+        clean = True
     finally:
         stop.restore()
-    journal.sync(storage)
+        try:
+            journal.sync(storage)
+        except OSError:
+            if clean:  # otherwise the error already on its way says more
+                raise
     seconds = time.perf_counter() - t0
     stats = {
         "ik_seconds_per_solve": ik_time / max(ik_solves, 1),

@@ -108,8 +108,9 @@ def test_sigint_during_start_up_is_one_line():
     )
     assert p.stderr is not None
     assert p.stderr.readline() == "ready\n"
-    # Past the microseconds from that line into run(); numpy and MuJoCo take most of a second.
-    time.sleep(0.1)
+    # Past the microseconds from that line into run(), even on a loaded machine (the tests run
+    # one per core); numpy and MuJoCo take most of a second.
+    time.sleep(0.3)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == EXIT_INTERRUPTED
@@ -210,7 +211,7 @@ def test_outputs_are_refused_before_the_game(tmp_path, args, message):
     )
     took = time.time() - start
     assert r.returncode == 2 and message in one_line(r.stderr), r.stderr
-    assert took < 5  # the start-up takes about a second, a game several
+    assert took < 10  # the start-up takes about a second, more on a loaded machine
     assert r.stdout == ""  # not even the game's first line
 
 

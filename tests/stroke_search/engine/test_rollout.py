@@ -1,5 +1,10 @@
 """Rollouts: deterministic, and the same physics as play."""
 
+import os
+import signal
+import threading
+import time
+
 import numpy as np
 import pytest
 
@@ -164,3 +169,51 @@ def test_a_rollouts_figures_do_not_depend_on_its_lane(preset):
         assert np.array_equal(x.outcome, y.outcome)
         assert all(np.array_equal(p, q) for p, q in zip(x.paths, y.paths, strict=True))
     assert (one.steps, one.ball_steps) == (three.steps, three.ball_steps) > (0, 0)
+
+
+class _Stop(BaseException):
+    """What the test's SIGINT handler raises (a Ctrl-C stands in the same place)."""
+
+
+def test_a_stop_ends_every_lane_before_it_goes_on():
+    """Two SIGINTs 5 ms apart a fifth of the way into a batch: the stop reaches the caller long
+    before the batch would have ended, the second does not cut the wait for the lanes short,
+    and the engine then rolls out the same figures as before (no lane was left running on its
+    MjData, which crashed the next batch)."""
+    specs = hand_specs()
+    eng = RolloutEngine(rest=tx90l.HOME, threads=2)
+    progs, starts = programs(specs), [s.swing_start for s in specs]
+    perts = eng.perturbations(96, get_preset("default"), 1)
+    t = time.perf_counter()
+    want = eng.run(progs, perts, starts)
+    full = time.perf_counter() - t
+    armed = [True]
+
+    def handler(signum, frame):
+        if armed[0]:
+            raise _Stop
+
+    def twice():
+        time.sleep(0.2 * full)
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.005)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    old = signal.signal(signal.SIGINT, handler)
+    sender = threading.Thread(target=twice)
+    try:
+        sender.start()
+        t = time.perf_counter()
+        with pytest.raises(_Stop):
+            eng.run(progs, perts, starts)
+        took = time.perf_counter() - t
+        armed[0] = False
+    finally:
+        armed[0] = False
+        sender.join()
+        signal.signal(signal.SIGINT, old)
+    assert took < 0.75 * full
+    again = eng.run(progs, perts, starts)
+    for x, y in zip(want, again, strict=True):
+        assert np.array_equal(x.cross_y, y.cross_y, equal_nan=True)
+        assert np.array_equal(x.outcome, y.outcome)
