@@ -32,6 +32,8 @@ class _Appender(JournalFileBackend):
     def __init__(self, path: str) -> None:
         self._path = path
         self._append_lock = JournalFileSymlinkLock(path)
+        self._named = False
+        """Whether the folder's entry for the file has been synced (once is enough)."""
         super().__init__(path, lock_obj=self._append_lock)
 
     def append_logs(self, logs: list[dict[str, Any]]) -> None:
@@ -45,11 +47,20 @@ class _Appender(JournalFileBackend):
             self._append_lock.release()
 
     def sync(self) -> None:
-        fd = os.open(self._path, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        _fsync(self._path)
+        if not self._named:
+            # A new journal's name lives in its folder: without this a crash could keep the
+            # folder's config and lose the study itself.
+            _fsync(os.path.dirname(os.path.abspath(self._path)))
+            self._named = True
+
+
+def _fsync(path: str) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 class JournalFile(optuna.storages.JournalStorage):

@@ -56,6 +56,8 @@ def test_it_syncs_when_told_and_only_then(tmp_path, monkeypatch):
         study.tell(study.ask({"x": optuna.distributions.FloatDistribution(0, 1)}), 1.0)
     assert synced == []
     journal.sync(storage)
-    assert len(synced) == 1
+    assert len(synced) == 2  # the file, and the first time its folder's entry
+    journal.sync(storage)
+    assert len(synced) == 3
     journal.sync(optuna.storages.InMemoryStorage())  # not ours to sync: nothing happens
-    assert len(synced) == 1
+    assert len(synced) == 3
