@@ -118,7 +118,9 @@ def synth_parser() -> ArgumentParser:
         help=f"a changed parameter (repeatable): {', '.join(PARAMETERS)}",
     )
     ap.add_argument("--only", help="strokes to play, comma-separated (default all)")
-    ap.add_argument("--shots", type=bounded_int(1, 100), default=4, help="shots per stroke")
+    ap.add_argument(
+        "--shots", type=bounded_int(1, 100), default=4, help="shots per stroke (default 4)"
+    )
     ap.add_argument("--rate", type=finite_float, default=50.0, help="camera rate, Hz (default 50)")
     ap.add_argument(
         "--noise", type=finite_float, default=0.01, help="camera noise, m (default 0.01)"
@@ -136,12 +138,22 @@ def _jitter(mm: float) -> float:
     return mm / 1000.0
 
 
+def _shown_unit(unit: str) -> str:
+    """A unit as printed beside a value: nothing for a pure number."""
+    return "" if unit == "1" else unit
+
+
 def parse_params(text: str) -> tuple[str, ...]:
     if text.strip() == "all":
         return tuple(PARAMETERS)
     if text.strip() == "default":
         return DEFAULT_PARAMS
     names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise BatterError("--params names no parameter; give default, all, or NAME,NAME")
+    mixed = sorted({"default", "all"} & set(names))
+    if mixed:
+        raise BatterError(f"--params: {mixed[0]} stands alone, not among names")
     for n in names:
         if n not in PARAMETERS:
             raise BatterError(
@@ -214,7 +226,7 @@ def fit(argv: list[str]) -> int:
     )
     for p in c.parameters:
         state = "" if p.determined else "  (undetermined: kept at ours)"
-        unit = PARAMETERS[p.name].unit
+        unit = _shown_unit(PARAMETERS[p.name].unit)
         print(
             f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {unit:6s} ours {p.nominal:.4g}{state}"
         )

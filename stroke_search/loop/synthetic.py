@@ -48,7 +48,8 @@ def changed_world(changes: dict[str, float], base: WorldPhysics | None = None) -
         if p is None:
             raise BatterError(f"unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
         if not p.lo <= v <= p.hi:
-            raise BatterError(f"{name} {v} is outside its bounds {p.lo:g}..{p.hi:g} {p.unit}")
+            unit = "" if p.unit == "1" else f" {p.unit}"
+            raise BatterError(f"{name} {v} is outside its bounds {p.lo:g}..{p.hi:g}{unit}")
     names = tuple(changes)
     return with_values(names, np.array([changes[n] for n in names]), base or WorldPhysics())
 

@@ -121,6 +121,11 @@ def _code(args: list[str]) -> int:
         (["obs.csv", "--strokes", "obs.csv"], "is not a directory of stroke tables"),
         (["/dev/zero", "--strokes", str(DEFAULT_DIR)], "not a regular file"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--params", "bat_spin"], "unknown parameter"),
+        (
+            ["obs.csv", "--strokes", str(DEFAULT_DIR), "--params", "default,servo_gain"],
+            "default stands alone",
+        ),
+        (["obs.csv", "--strokes", str(DEFAULT_DIR), "--params", ","], "names no parameter"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--holdout", "nothing"], "no shots of nothing"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--trials", "2"], "outside 8.."),
     ],
