@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import optuna
 from optuna.distributions import FloatDistribution, IntDistribution
+from optuna.exceptions import UpdateFinishedTrialError
 from optuna.trial import TrialState
 
 from batter.base.atomic import write_json
@@ -182,49 +183,58 @@ def run_search(
             for _ in range(min(cfg.batch, room)):
                 trial = study.ask(dists)
                 pending.append(trial)
-                trial.set_user_attr(workers.WORKER, me)
-                if workers.over_budget(study, trial, cfg.trials):
-                    # Another worker asked at the same moment and the budget is full.
-                    trial.set_user_attr(workers.REASON, "over budget")
-                    study.tell(trial, state=TrialState.FAIL)
-                    pending.remove(trial)
-                    break
-                cand = builder.build(params_of(trial), f"trial{trial.number}", cfg.target_y)
-                ik_time += cand.ik_seconds
-                ik_solves += cand.ik_solves
-                if cand.spec is None:
-                    # An IK failure prunes the trial; it never stops the search.
-                    trial.set_user_attr(workers.REASON, cand.reason)
-                    frozen = study.tell(trial, state=TrialState.PRUNED)
-                    pending.remove(trial)
-                    budget.check(frozen)
-                else:
-                    batch.append((trial, cand))
+                try:
+                    trial.set_user_attr(workers.WORKER, me)
+                    if workers.over_budget(study, trial, cfg.trials):
+                        # Another worker asked at the same moment and the budget is full.
+                        trial.set_user_attr(workers.REASON, "over budget")
+                        study.tell(trial, state=TrialState.FAIL)
+                        pending.remove(trial)
+                        break
+                    cand = builder.build(params_of(trial), f"trial{trial.number}", cfg.target_y)
+                    ik_time += cand.ik_seconds
+                    ik_solves += cand.ik_solves
+                    if cand.spec is None:
+                        # An IK failure prunes the trial; it never stops the search.
+                        trial.set_user_attr(workers.REASON, cand.reason)
+                        frozen = study.tell(trial, state=TrialState.PRUNED)
+                        pending.remove(trial)
+                        budget.check(frozen)
+                    else:
+                        batch.append((trial, cand))
+                except UpdateFinishedTrialError:
+                    # Optuna's RDB storages can hand one enqueued trial (a warm start) to two
+                    # workers at once; the first to tell it has it, the other drops it here.
+                    if trial in pending:
+                        pending.remove(trial)
             if batch:
                 for trial, spec, r, stopped in _evaluate(
                     engine, study, batch, perts, plan, cfg.target_y, weights
                 ):
                     pending.remove(trial)
-                    if r.diverged.any():
-                        # Its figures mean nothing; it fails, and another trial replaces it.
-                        trial.set_user_attr(workers.REASON, "diverged")
-                        trial.set_user_attr("diverged_rollouts", int(r.diverged.sum()))
-                        study.tell(trial, state=TrialState.FAIL)
-                        failures += 1
-                        continue
-                    terms = stroke_cost(r, cfg.target_y, weights)
-                    trial.set_user_attr("terms", _finite(terms.as_dict()))
-                    trial.set_user_attr("rollouts", r.n)
-                    if stopped:
-                        trial.set_user_attr(workers.REASON, f"pruned after {r.n} rollouts")
-                        trial.set_user_attr("partial_cost", terms.total)
-                        budget.check(study.tell(trial, state=TrialState.PRUNED))
-                        rollout_pruned += 1
-                        continue
-                    trial.set_user_attr("waypoints", spec.waypoints)
-                    trial.set_user_attr("frames", spec.frames)
-                    budget.check(study.tell(trial, terms.total))
-                    feasible += 1
+                    try:
+                        if r.diverged.any():
+                            # Its figures mean nothing; it fails, and another trial replaces it.
+                            trial.set_user_attr(workers.REASON, "diverged")
+                            trial.set_user_attr("diverged_rollouts", int(r.diverged.sum()))
+                            study.tell(trial, state=TrialState.FAIL)
+                            failures += 1
+                            continue
+                        terms = stroke_cost(r, cfg.target_y, weights)
+                        trial.set_user_attr("terms", _finite(terms.as_dict()))
+                        trial.set_user_attr("rollouts", r.n)
+                        if stopped:
+                            trial.set_user_attr(workers.REASON, f"pruned after {r.n} rollouts")
+                            trial.set_user_attr("partial_cost", terms.total)
+                            budget.check(study.tell(trial, state=TrialState.PRUNED))
+                            rollout_pruned += 1
+                            continue
+                        trial.set_user_attr("waypoints", spec.waypoints)
+                        trial.set_user_attr("frames", spec.frames)
+                        budget.check(study.tell(trial, terms.total))
+                        feasible += 1
+                    except UpdateFinishedTrialError:
+                        continue  # another worker told it first (see above)
             if failures > workers.MAX_FAILURES:
                 raise BatterError(
                     f"{failures} trials diverged in simulation; the model or the noise preset "

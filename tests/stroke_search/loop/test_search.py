@@ -434,3 +434,35 @@ def test_a_stop_while_the_outputs_are_written_waits_for_them(tmp_path, monkeypat
         assert (out / name).is_file(), name
     assert (out / "report" / "index.html").is_file()
     assert (out / "strokes" / "search_left.json").is_file()
+
+
+def test_a_trial_another_worker_told_first_is_dropped(tmp_path, monkeypatch):
+    """Optuna's RDB storages can hand one enqueued trial to two workers. Here another worker
+    finishes this worker's first trial while its rollouts run: the search drops that trial
+    (it once stopped with a traceback) and still ends with exactly its budget."""
+    import stroke_search.loop.search as loop
+
+    url = f"sqlite:///{tmp_path / 'shared.db'}"
+    cfg = SearchConfig("center", 0.0, 6, rollouts=2, batch=3, storage=url, out=tmp_path / "run")
+    real = loop._evaluate
+    stolen = []
+
+    def evaluate(engine, study, batch, *args):
+        if not stolen:
+            other = optuna.load_study(study_name=study.study_name, storage=url)
+            first = batch[0][0]
+            # Another worker got there first (it told it, or failed it as lost).
+            other.tell(first.number, state=optuna.trial.TrialState.FAIL)
+            stolen.append(first.number)
+        yield from real(engine, study, batch, *args)
+
+    monkeypatch.setattr(loop, "_evaluate", evaluate)
+    result = run_search(cfg)
+    study = optuna.load_study(study_name=cfg.study_name, storage=url)
+    from stroke_search.loop import workers
+
+    assert workers.counted(study) == 6
+    taken = study.trials[stolen[0]]
+    assert taken.state == optuna.trial.TrialState.FAIL  # the other worker's word stands
+    assert "terms" not in taken.user_attrs
+    assert result.winner is not None
