@@ -86,6 +86,15 @@ class Parameter:
         """Our world's value."""
         return self.get(WorldPhysics())
 
+    @property
+    def unit_shown(self) -> str:
+        """The unit as messages and reports write it beside a value: none for a pure number."""
+        return "" if self.unit == "1" else self.unit
+
+    def shown(self, value: float, digits: int = 4) -> str:
+        """``value`` with its unit, as messages and reports write it."""
+        return f"{value:.{digits}g} {self.unit_shown}".rstrip()
+
 
 def _surface(which: str, attr: str) -> tuple[Callable[..., float], Callable[..., WorldPhysics]]:
     def get(w: WorldPhysics) -> float:

@@ -138,11 +138,6 @@ def _jitter(mm: float) -> float:
     return mm / 1000.0
 
 
-def _shown_unit(unit: str) -> str:
-    """A unit as printed beside a value: nothing for a pure number."""
-    return "" if unit == "1" else unit
-
-
 def parse_params(text: str) -> tuple[str, ...]:
     if text.strip() == "all":
         return tuple(PARAMETERS)
@@ -226,7 +221,7 @@ def fit(argv: list[str]) -> int:
     )
     for p in c.parameters:
         state = "" if p.determined else "  (undetermined: kept at ours)"
-        unit = _shown_unit(PARAMETERS[p.name].unit)
+        unit = PARAMETERS[p.name].unit_shown
         print(
             f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {unit:6s} ours {p.nominal:.4g}{state}"
         )

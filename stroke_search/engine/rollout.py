@@ -197,9 +197,8 @@ class RolloutEngine:
                 ctrl[row] = padded - p.encoder_offset
                 state0[row, qa : qa + 2] += p.ball_offset
                 state0[row, 1 : 1 + tx90l.N_JOINTS] -= p.encoder_offset
-        tracker = BallReferee(
-            b, self.model.opt.timestep, np.repeat(start, n_r), np.repeat(start, n_r) + length
-        )
+        row_start = np.repeat(start, n_r)
+        tracker = BallReferee(b, self.model.opt.timestep, row_start, row_start + length)
         tracker.early[:] = np.repeat(early, n_r)
         # A setup that diverged diverges every rollout that would start from it.
         tracker.diverge(np.arange(b), np.repeat(bad_setup, n_r))
@@ -225,7 +224,7 @@ class RolloutEngine:
                 state0,
                 tracker,
                 n_r,
-                np.repeat(start, n_r),
+                row_start,
                 reaches,
                 margins,
                 gravity[:, :2],
@@ -342,7 +341,7 @@ class RolloutEngine:
         slope: np.ndarray,
         rows: np.ndarray,
         datas: list[mujoco.MjData],
-        halt: threading.Event | None = None,
+        halt: threading.Event,
     ) -> int:
         """The arm and the ball together, until the arm can no longer touch the ball, for
         ``rows`` of the batch, simulated with ``datas``; returns the physics steps taken. Once
@@ -366,7 +365,7 @@ class RolloutEngine:
         t0 = 0  # steps since each row's own swing start
         warm = np.zeros((len(active), m.nv))
         while active.size and t0 < ctrl.shape[1]:
-            if halt is not None and halt.is_set():
+            if halt.is_set():
                 return steps
             n = min(self.chunk, ctrl.shape[1] - t0)
             pad = ground.on_pad(state[:, qa : qa + 2]) if self.ground else None
@@ -430,12 +429,13 @@ class RolloutEngine:
         closable: np.ndarray,
         rows: np.ndarray,
         datas: list[mujoco.MjData],
-        halt: threading.Event | None = None,
+        halt: threading.Event,
     ) -> int:
         """The ball alone, from its handoff to its end, for ``rows`` of the batch, simulated
-        with ``datas``; returns the physics steps taken (stopping like ``_phase_one``). Per perturbation j, ``gravity[j]`` is
-        its ball-only model's gravity (m/s^2) and ``closable[j]`` its ball's contact margin (m)
-        if a rolling ball's path may be closed in it (``rolling``), else NaN."""
+        with ``datas``; returns the physics steps taken (stopping like ``_phase_one``). Per
+        perturbation j, ``gravity[j]`` is its ball-only model's gravity (m/s^2) and
+        ``closable[j]`` its ball's contact margin (m) if a rolling ball's path may be closed in
+        it (``rolling``), else NaN."""
         active = rows[tr.handed[rows] & ~tr.done[rows]]
         steps = 0
         if not active.size:
@@ -454,7 +454,7 @@ class RolloutEngine:
         # or not paths are closed, so that a rollout left to simulate steps the same either way.
         chunk = rolling.WINDOW
         while active.size:
-            if halt is not None and halt.is_set():
+            if halt.is_set():
                 return steps
             out, _ = mujoco.rollout.rollout(
                 [models[k % n_r] for k in active],

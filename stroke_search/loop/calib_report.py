@@ -183,9 +183,7 @@ def build_report(
         for e in errors
     )
     fitted = {p.name for p in c.parameters}
-    kept = ", ".join(
-        f"{n} {_f(q.nominal, 4)} {q.unit}" for n, q in PARAMETERS.items() if n not in fitted
-    )
+    kept = ", ".join(f"{n} {q.shown(q.nominal)}" for n, q in PARAMETERS.items() if n not in fitted)
     unfitted = (
         f"<p>Not fitted, at our values: {kept} (<code>--params</code> names them, "
         "<code>--params all</code> fits all seven).</p>"

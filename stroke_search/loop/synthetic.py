@@ -48,8 +48,9 @@ def changed_world(changes: dict[str, float], base: WorldPhysics | None = None) -
         if p is None:
             raise BatterError(f"unknown parameter {name!r}; choose from {', '.join(PARAMETERS)}")
         if not p.lo <= v <= p.hi:
-            unit = "" if p.unit == "1" else f" {p.unit}"
-            raise BatterError(f"{name} {v} is outside its bounds {p.lo:g}..{p.hi:g}{unit}")
+            raise BatterError(
+                f"{name} {v} is outside its bounds {p.lo:g}..{p.shown(p.hi, digits=6)}"
+            )
     names = tuple(changes)
     return with_values(names, np.array([changes[n] for n in names]), base or WorldPhysics())
 
