@@ -6,6 +6,7 @@ import numpy as np
 
 from batter.strokes.table import LINES_X, Crossing, StrokeTable
 from batter.world import tx90l
+from batter.world.physics import FORMAT, PARAMETERS, VERSION, WorldPhysics, contacts_to_json
 from stroke_search.engine.outcomes import SCORED, RolloutResult
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -77,3 +78,18 @@ def result(ys, outcomes=None, speed=4.0, early=None, floor=None):
 
 TINY_SEARCH = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--quiet"]
 """``batter-search`` arguments of a search that takes seconds (it rarely finds a good stroke)."""
+
+
+def physics_data(world: WorldPhysics, **extra: object) -> dict:
+    """A physics file's content for ``world``, every parameter fitted and determined."""
+    params = {
+        n: {"value": p.get(world), "sigma": 0.01, "fitted": True, "determined": True}
+        for n, p in PARAMETERS.items()
+    }
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "world": {"contacts": contacts_to_json(world.contacts), "servo_gain": world.servo_gain},
+        "parameters": params,
+        **extra,
+    }

@@ -16,6 +16,7 @@ physics changed (``--set``), a calibration's test.
 from __future__ import annotations
 
 import argparse
+import difflib
 import hashlib
 import sys
 from pathlib import Path
@@ -308,6 +309,14 @@ def calibrate_main(argv: list[str]) -> int:
         return convert_cmd(argv[1:])
     if argv and argv[0] == "synth":
         return synth_cmd(argv[1:])
+    if argv and not argv[0].startswith("-") and not Path(argv[0]).exists():
+        # A mistyped subcommand would otherwise read as a missing observations file.
+        near = difflib.get_close_matches(argv[0], SUBCOMMANDS, n=1, cutoff=0.6)
+        if near:
+            raise BatterError(
+                f"no subcommand {argv[0]!r} and no observations file of that name: "
+                f"did you mean {near[0]}?"
+            )
     return fit(argv)
 
 

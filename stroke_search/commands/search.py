@@ -332,6 +332,9 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     if cfg.resume and job.folder.config.is_file() and not quiet:
         print(f"{label}resuming study {cfg.study_name} in {job.folder.root}", file=sys.stderr)
     write_json(job.folder.config, cfg.to_json())
+    if cfg.physics is not None and not quiet:
+        sha = cfg.physics_sha256[:12] if cfg.physics_sha256 else "?"
+        print(f"{label}physics: {cfg.physics} (sha256 {sha})", file=sys.stderr)
     start = time.perf_counter()
     tty = sys.stderr.isatty()
 

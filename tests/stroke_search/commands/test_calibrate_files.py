@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import physics_data
 
 from batter.base.errors import BatterError
 from batter.play.observations import (
@@ -16,12 +17,9 @@ from batter.play.observations import (
 )
 from batter.world.contacts import ContactParams, Surface
 from batter.world.physics import (
-    FORMAT,
     MIN_RESTITUTION,
     PARAMETERS,
-    VERSION,
     WorldPhysics,
-    contacts_to_json,
     read_physics,
     with_values,
 )
@@ -78,24 +76,10 @@ def test_observations_need_the_header():
         parse_observations("t,x,y,z\n0,0,0,0\n", "x.csv")
 
 
-def _physics(world: WorldPhysics, **extra: object) -> dict:
-    params = {
-        n: {"value": p.get(world), "sigma": 0.01, "fitted": True, "determined": True}
-        for n, p in PARAMETERS.items()
-    }
-    return {
-        "format": FORMAT,
-        "version": VERSION,
-        "world": {"contacts": contacts_to_json(world.contacts), "servo_gain": world.servo_gain},
-        "parameters": params,
-        **extra,
-    }
-
-
 def test_physics_file_round_trip(tmp_path):
     world = WorldPhysics(ContactParams(bat=Surface(0.8, 0.3), rolling=0.002), 0.5)
     path = tmp_path / "p.json"
-    path.write_text(json.dumps(_physics(world, fit={"anything": [1, 2]})))
+    path.write_text(json.dumps(physics_data(world, fit={"anything": [1, 2]})))
     f = read_physics(path)
     assert f.world.contacts == world.contacts
     assert f.world.servo_gain == 0.5
@@ -124,7 +108,7 @@ def test_physics_file_round_trip(tmp_path):
     ],
 )
 def test_bad_physics_files_are_one_line(tmp_path, change, why):
-    data = _physics(WorldPhysics())
+    data = physics_data(WorldPhysics())
     change(data)
     path = tmp_path / "p.json"
     path.write_text(json.dumps(data))
@@ -136,7 +120,7 @@ def test_bad_physics_files_are_one_line(tmp_path, change, why):
 @pytest.mark.parametrize("said", [True, False, None])
 def test_a_physics_file_says_whether_its_fit_generalizes(tmp_path, said):
     path = tmp_path / "p.json"
-    path.write_text(json.dumps(_physics(WorldPhysics(), held_out={"generalizes": said})))
+    path.write_text(json.dumps(physics_data(WorldPhysics(), held_out={"generalizes": said})))
     f = read_physics(path)
     assert f.generalizes is said
     # Only a fit that predicted its held-out shots worse than our world earns a caveat.
@@ -158,7 +142,7 @@ def test_a_fit_generalizes_when_held_out_shots_are_no_worse_than_ours():
 
 def test_physics_file_rejects_nan(tmp_path):
     path = tmp_path / "p.json"
-    path.write_text(json.dumps(_physics(WorldPhysics())).replace("0.01", "NaN", 1))
+    path.write_text(json.dumps(physics_data(WorldPhysics())).replace("0.01", "NaN", 1))
     with pytest.raises(BatterError, match="malformed"):
         read_physics(path)
 

@@ -101,6 +101,7 @@ def _code(args: list[str]) -> int:
     "args, why",
     [
         (["missing.csv", "--strokes", "strokes"], "no observations at"),
+        (["synt", "--strokes", str(DEFAULT_DIR), "--out", "o.csv"], "did you mean synth"),
         (["convert", "missing.csv", "--report", ".", "--out", "o.csv"], "no trace at"),
         (
             ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--set", "spin=1"],

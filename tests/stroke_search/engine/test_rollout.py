@@ -16,6 +16,7 @@ from stroke_search.engine.noise import get_preset
 from stroke_search.engine.outcomes import SCORED
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.scenes import setpoints_to_ctrl
+from stroke_search.loop.candidates import random_strokes
 from stroke_search.loop.hand import hand_engine, hand_specs
 
 
@@ -169,6 +170,24 @@ def test_a_rollouts_figures_do_not_depend_on_its_lane(preset):
         assert np.array_equal(x.outcome, y.outcome)
         assert all(np.array_equal(p, q) for p, q in zip(x.paths, y.paths, strict=True))
     assert (one.steps, one.ball_steps) == (three.steps, three.ball_steps) > (0, 0)
+
+
+@pytest.mark.parametrize("preset", ["default", "all"])
+def test_a_strokes_figures_do_not_depend_on_its_batch(preset):
+    """Each stroke rolled out alone gets the figures it gets in a batch with the others (its
+    setup is simulated as long as the batch's longest, and its reach over the batch's horizon),
+    bit for bit."""
+    specs = random_strokes(4, 11)  # from HOME, as the search's
+    eng = RolloutEngine(rest=tx90l.HOME, ground=get_preset(preset).has_ground)
+    perts = eng.perturbations(6, get_preset(preset), 2)
+    assert len({s.swing_start for s in specs}) > 1  # setups of different lengths
+    whole = eng.run(programs(specs), perts, [s.swing_start for s in specs])
+    for s, w in zip(specs, whole, strict=True):
+        (alone,) = eng.run(programs([s]), perts, [s.swing_start])
+        for field in ("cross_t", "cross_y", "speed", "contact_t", "limit_time", "floor_contact"):
+            assert np.array_equal(getattr(alone, field), getattr(w, field), equal_nan=True), field
+        assert np.array_equal(alone.outcome, w.outcome)
+        assert all(np.array_equal(p, q) for p, q in zip(alone.paths, w.paths, strict=True))
 
 
 class _Stop(BaseException):

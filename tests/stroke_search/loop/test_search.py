@@ -6,7 +6,7 @@ import sys
 
 import optuna
 import pytest
-from helpers import TINY_SEARCH, run_workers
+from helpers import TINY_SEARCH, physics_data, run_workers
 
 from batter.strokes.table import DEFAULT_DIR, load, load_dir
 from stroke_search.commands.search import main
@@ -44,6 +44,20 @@ def test_tiny_search_writes_a_table_the_runtime_loads(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["trials"] == 8
     assert (out / "report" / "index.html").is_file()
+
+
+def test_a_search_in_a_calibrated_world_says_so_and_records_it(tmp_path, capsys):
+    from batter.world.physics import WorldPhysics, read_physics
+
+    physics = tmp_path / "p.json"
+    physics.write_text(json.dumps(physics_data(WorldPhysics(servo_gain=0.9))))
+    sha = read_physics(physics).sha256
+    out = tmp_path / "run"
+    args = ["--target", "center", *TINY, "--trials", "4", "--physics", str(physics)]
+    assert main([*args, "--out", str(out)]) == 0
+    assert f"physics: {physics} (sha256 {sha[:12]})" in capsys.readouterr().err
+    table = load(out / "strokes" / "search_center.json")
+    assert table.provenance["physics"] == {"path": str(physics), "sha256": sha}
 
 
 @pytest.mark.slow
