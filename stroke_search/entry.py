@@ -4,7 +4,11 @@ Ctrl-C or SIGTERM then must end in one line, as it does later."""
 
 from __future__ import annotations
 
-from batter.base.cli import launch
+from batter.base import early
+
+early.hold()  # before the rest loads
+
+from batter.base.cli import launch  # noqa: E402
 
 
 def search() -> int:

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from types import FrameType
 from typing import Any, NoReturn
 
+from batter.base import early
 from batter.base.errors import BatterError
 
 EXIT_USAGE = 2
@@ -91,30 +92,60 @@ def run(prog: str, body: Callable[[], int]) -> int:
       code 141; its outputs are not written, as for any interrupted run.
     """
     previous = _terminate_as_interrupt()
+    stops: tuple[Any, Any] | None = None
     try:
         code = body()
-        sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
+        if sys.stdout is not None:  # None when the command was started with stdout closed
+            sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
         return code
     except BatterError as e:
         # One line, whatever a path or a value in the message holds.
         print(f"{prog}: error: {one_line(str(e))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        if threading.current_thread() is threading.main_thread():
+            stops = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+        return _interrupted(prog)
     except BrokenPipeError:
-        # As Python's documentation advises: what is still buffered goes nowhere, instead of
-        # failing again when the interpreter flushes stdout on exit.
-        try:
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-            os.close(devnull)
-        except (OSError, ValueError):  # stdout is no file descriptor (captured, replaced)
-            pass
+        _stdout_to_nowhere()
         return EXIT_BROKEN_PIPE
+    except OSError as e:
+        # What a command writes to files fails as a BatterError; this is stdout itself (a full
+        # disk behind it, a closed descriptor).
+        _stdout_to_nowhere()
+        print(f"{prog}: error: cannot write its output: {e.strerror or e}", file=sys.stderr)
+        return EXIT_USAGE
     finally:
+        if stops is not None:  # a caller in the same process (a test) gets its handlers back
+            signal.signal(signal.SIGINT, stops[0])
+            signal.signal(signal.SIGTERM, stops[1])
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _interrupted(prog: str) -> int:
+    """The command is ending on a stop: further stops are ignored, so that one repeated while
+    this line is written cannot end the process in a traceback."""
+    while True:
+        try:
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            print(f"{prog}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except KeyboardInterrupt:
+            continue
+
+
+def _stdout_to_nowhere() -> None:
+    """As Python's documentation advises for a closed pipe: what is still buffered for stdout
+    goes nowhere, instead of failing again when the interpreter flushes it on exit."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no file descriptor (captured, replaced)
+        pass
 
 
 def one_line(message: str) -> str:
@@ -152,8 +183,14 @@ def launch(prog: str, module: str) -> int:
     def body() -> int:
         if not hasattr(signal, "pthread_sigmask"):  # no signal masks on this platform
             return int(_import(module).main())
-        held = {signal.SIGINT, signal.SIGTERM}
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        held = set(early.HELD)
+        # Held already by the entry module, from its first line, or held here from now.
+        old = (
+            early.before
+            if early.before is not None
+            else signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        )
+        early.before = None
         try:
             program = _import(module)
         finally:

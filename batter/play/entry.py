@@ -4,7 +4,11 @@ line, as it does later, not in a traceback from the middle of an import."""
 
 from __future__ import annotations
 
-from batter.base.cli import launch
+from batter.base import early
+
+early.hold()  # before the rest loads
+
+from batter.base.cli import launch  # noqa: E402
 
 
 def main() -> int:

@@ -183,6 +183,48 @@ def test_a_closed_pipe_ends_quietly(quiet):
     assert p.returncode == EXIT_BROKEN_PIPE and err == "", err
 
 
+@pytest.mark.parametrize("args", [["--level", "easy", "--quiet"], ["--level", "nope"]])
+def test_a_full_or_closed_stdout_is_one_line(args):
+    """stdout on a full disk (/dev/full) and stdout closed at the start: one line on stderr,
+    exit 2 (an unknown level gives its own line, exit 2, with stdout closed too)."""
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([*PLAY, *args], stdout=full, stderr=subprocess.PIPE, text=True)
+    assert r.returncode == 2
+    line = one_line(r.stderr)
+    assert ("No space left" in line) if args[1] == "easy" else ("unknown level" in line)
+    r = subprocess.run(
+        [*PLAY, *args],
+        stdout=None,
+        stderr=subprocess.PIPE,
+        text=True,
+        pass_fds=(),
+        close_fds=True,
+        preexec_fn=lambda: os.close(1),
+    )
+    assert r.returncode == (0 if args[1] == "easy" else 2) and "Traceback" not in r.stderr
+    assert r.stderr == "" if args[1] == "easy" else "unknown level" in one_line(r.stderr)
+
+
+def test_the_entry_modules_hold_the_stops_from_their_first_line():
+    """An installed command's entry module holds Ctrl-C and SIGTERM before anything else of
+    ours loads, and launch lets them through again once the program is in."""
+    code = (
+        "import signal, sys; from batter.play import entry; from batter.base import early; "
+        "held = signal.pthread_sigmask(signal.SIG_BLOCK, []); "
+        "print(int(signal.SIGINT in held and signal.SIGTERM in held), early.before is not None)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.split() == ["1", "True"]
+    code = (
+        "import signal, sys; from stroke_search import entry; from batter.base import cli; "
+        "cli._import = lambda m: type('P', (), {'main': staticmethod(lambda: 0)}); "
+        "cli.launch('x', 'y'); held = signal.pthread_sigmask(signal.SIG_BLOCK, []); "
+        "print(int(signal.SIGINT in held or signal.SIGTERM in held))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.split() == ["0"]
+
+
 def test_head_reads_one_line_and_the_game_stops_without_a_traceback():
     cmd = " ".join(PLAY[:2]) + f' "{PLAY[2]}" --level easy | head -1; echo "${{PIPESTATUS[0]}}"'
     r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300)
