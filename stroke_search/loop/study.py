@@ -107,6 +107,13 @@ def open_storage(
             raise StorageError(f"cannot open journal {path}: {e.strerror or e}") from None
         except ValueError as e:  # optuna's "Invalid log format": not a journal
             raise StorageError(f"journal {path} is not a readable study journal: {e}") from None
+        except (KeyError, TypeError, AssertionError, IndexError, AttributeError) as e:
+            # Lines that parse but that Optuna cannot replay (a wrong op code or field). The
+            # search's own opening cuts such lines off the end first (``repair_journal``).
+            raise StorageError(
+                f"journal {path} holds an operation Optuna cannot replay "
+                f"({type(e).__name__}: {e}); move it aside and start the study anew"
+            ) from None
     shown = public_url(url)
     if not url.startswith(("sqlite:", "postgresql", "mysql")):
         raise StorageError(f"storage {shown!r} is not an RDB URL (sqlite:///..., postgresql://...)")

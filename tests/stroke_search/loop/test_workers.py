@@ -94,6 +94,27 @@ def test_damage_inside_a_journal_is_refused_with_one_line(tmp_path):
     assert path.read_bytes() == before  # nothing cut
 
 
+@pytest.mark.parametrize("tail", [b'{"op_code": 99}\n', b'{"foo": 1}\n', b"[1, 2]\n"])
+def test_a_resume_first_looks_at_a_damaged_journal_without_a_traceback(tmp_path, tail):
+    """The check before a resume writes anything reads the journal unrepaired: lines Optuna
+    cannot replay there were a traceback; now the search's own opening cuts them."""
+    from stroke_search.loop.study import peek_study
+
+    path = journal_with_trials(tmp_path)
+    path.write_bytes(path.read_bytes() + tail)
+    peek_study(None, tmp_path, "s", 1, resume=True)  # leaves it to the repair
+    open_storage(None, tmp_path)
+    assert len(optuna.load_study(study_name="s", storage=open_storage(None, tmp_path)).trials) == 3
+
+
+def test_an_operation_optuna_cannot_replay_is_one_line(tmp_path):
+    path = journal_with_trials(tmp_path)
+    path.write_bytes(path.read_bytes() + b'{"op_code": 4, "worker_id": "w"}\n')
+    with pytest.raises(StorageError, match="cannot replay") as e:
+        open_storage(None, tmp_path)
+    assert "\n" not in str(e.value)
+
+
 def test_journal_op_codes_are_optunas():
     # The repair reads Optuna's journal format; a renamed or renumbered op code shows here.
     assert {0, 4, 5, 6, 8} <= workers.JOURNAL_OPS
