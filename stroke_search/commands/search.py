@@ -230,6 +230,7 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         )
     root = RunFolder(out)
     root.check_usable()
+    _check_kind(root, is_set, targets if a.resume and (a.set or a.targets is not None) else None)
     jobs: list[Job] = []
     notes: list[str] = []
     physics = read_physics(a.physics) if a.physics is not None else None
@@ -282,6 +283,30 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
     for n in notes:
         print(f"{PROG}: note: {n}", file=sys.stderr)
     return jobs, root, is_set
+
+
+def _check_kind(root: RunFolder, is_set: bool, resumed: list[tuple[str, float]] | None) -> None:
+    """A folder holds one search (config.json) or one set (set.json), never both: a run of
+    the other kind there is refused, new or resumed, and a set is resumed with its own
+    targets (``resumed``: those given on a resume, if any)."""
+    if is_set and root.config.is_file():
+        raise BatterError(
+            f"{root.root} holds a search of one target (config.json), not a set: a set needs "
+            "a folder of its own; choose another --out"
+        )
+    holds_set = (root.root / "set.json").is_file()
+    if not is_set and holds_set:
+        raise BatterError(
+            f"{root.root} holds a set (set.json): continue it with --resume and no target, or "
+            "choose another --out"
+        )
+    if resumed is not None and holds_set:
+        stored = _set_targets(root)
+        if sorted(resumed) != sorted(stored):
+            names = ", ".join(n for n, _ in stored)
+            raise BatterError(
+                f"--resume: {root.root} is a set of {names}; resume it with --resume and no target"
+            )
 
 
 def _set_targets(root: RunFolder) -> list[tuple[str, float]]:

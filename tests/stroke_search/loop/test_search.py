@@ -60,6 +60,27 @@ def test_a_search_in_a_calibrated_world_says_so_and_records_it(tmp_path, capsys)
     assert table.provenance["physics"] == {"path": str(physics), "sha256": sha}
 
 
+def test_a_folder_holds_one_search_or_one_set_never_both(tmp_path, capsys):
+    small = ["--trials", "3", "--rollouts", "2", "--batch", "3", "--quiet"]
+    s, one = str(tmp_path / "set"), str(tmp_path / "one")
+    assert main(["--targets", "left,right", *small, "--out", s]) == 0
+    assert main(["--target", "center", *small, "--out", one]) == 0
+    capsys.readouterr()
+    refused = [
+        (["--target", "left", *small, "--out", s], "holds a set"),
+        (["--out", s, "--resume", "--target", "left", "--quiet"], "holds a set"),
+        (["--out", s, "--resume", "--targets", "left,center", "--quiet"], "is a set of left"),
+        (["--targets", "left,right", *small, "--out", one], "holds a search of one target"),
+        (["--out", one, "--resume", "--set", "--quiet"], "holds a search of one target"),
+    ]
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*") if p.is_file()}
+    for args, why in refused:
+        assert main(args) == 2, args
+        err = capsys.readouterr().err.strip()
+        assert why in err and len(err.splitlines()) == 1, err
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*") if p.is_file()} == before
+
+
 @pytest.mark.slow
 def test_same_seed_same_trials_and_resume(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
