@@ -365,14 +365,16 @@ def default_dir(challenge: str = "none") -> Path:
     """Where the shipped strokes for playing under ``challenge`` are: ``strokes/<challenge>``
     when strokes were searched under that challenge's preset, else ``strokes/``."""
     d = DEFAULT_DIR / challenge
-    return d if challenge != "none" and d.is_dir() and any(d.glob("*.json")) else DEFAULT_DIR
+    return d if challenge != "none" and d.is_dir() and table_files(d) else DEFAULT_DIR
 
 
 def table_files(directory: Path) -> list[Path]:
-    """The entries of ``directory`` that name stroke tables (``*.json``), sorted. Each must be
-    one: an entry so named that is a folder or a broken link is refused when it is loaded,
-    by every command alike, rather than skipped by some."""
-    return sorted(Path(directory).glob("*.json"))
+    """The entries of ``directory`` that name stroke tables (``*.json``, not hidden), sorted.
+    Each must be one: an entry so named that is a folder or a broken link is refused when it
+    is loaded, by every command alike, rather than skipped by some. Hidden files are not
+    tables: a writer killed before its rename leaves its temporary under a hidden name
+    (``batter.base.atomic``), and that must not shadow the table it was to replace."""
+    return sorted(p for p in Path(directory).glob("*.json") if not p.name.startswith("."))
 
 
 def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:

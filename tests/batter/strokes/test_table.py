@@ -38,6 +38,17 @@ def test_round_trip(tmp_path):
     assert load(tmp_path / "a.json") == t
 
 
+def test_a_killed_writers_temporary_is_not_a_table(tmp_path):
+    """A writer killed before its rename leaves a hidden temporary (``.NAME.PID-X.tmp.json``,
+    whole or torn): the directory still loads as its tables, and the temporary shadows none."""
+    t = flat(0.2)
+    save(t, tmp_path / "a.json")
+    text = (tmp_path / "a.json").read_text()
+    (tmp_path / ".a.json.123-abc.tmp.json").write_text(text)
+    (tmp_path / ".b.json.456-def.tmp.json").write_text(text[:40])
+    assert load_dir(tmp_path) == [t]
+
+
 @pytest.mark.parametrize(
     "change, message",
     [
