@@ -328,6 +328,25 @@ def check_output(
     _check_dir(parent, refuse)
 
 
+def check_apart(out: Path | str, what: str, inputs: Mapping[str, Path | str | None]) -> None:
+    """Raise BatterError if the output ``out`` (named ``what``) is one of ``inputs`` (each
+    named by what gives it, e.g. ``"--strokes"``), lies inside an input folder, or is a folder
+    holding an input file: writing it would replace or pollute what the command reads (a
+    stroke directory with a report's JSON in it no longer loads). To be called before any
+    work; paths are compared resolved, links followed."""
+    o = Path(out).resolve()
+    for name, given in inputs.items():
+        if given is None:
+            continue
+        i = Path(given).resolve()
+        if o == i:
+            raise OutputError(f"cannot write {what} {out}: it is the {name} input")
+        if i.is_dir() and i in o.parents:
+            raise OutputError(f"cannot write {what} {out}: it is inside the {name} folder {given}")
+        if o.is_dir() and not i.is_dir() and o in i.parents:
+            raise OutputError(f"cannot write {what} {out}: it holds the {name} input {given}")
+
+
 def _existing_ancestor(target: Path, refuse: Callable[[str], NoReturn]) -> Path:
     for p in target.parents:
         st = _stat(p)

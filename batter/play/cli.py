@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from batter.base.atomic import VIDEO_WRITERS, check_output
+from batter.base.atomic import VIDEO_WRITERS, check_apart, check_output
 from batter.base.cli import ArgumentParser, finite_float, pixel_pair, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.play.evaluate import (
@@ -226,6 +226,10 @@ def play(argv: list[str] | None = None) -> int:
         files = games_report.FILES if a.seeds is not None else play_report.FILES
         check_output(a.report, "--report", directory=True, inside=dict.fromkeys(files, False))
     sources = [str(p) for p in (a.strokes or [default_dir(get_challenge(a.challenge).strokes)])]
+    for what, out in (("--trace", a.trace), ("--video", a.video), ("--report", a.report)):
+        if out is not None:
+            for src in [*sources, a.physics]:
+                check_apart(out, what, {"--strokes" if src != a.physics else "--physics": src})
     stroke_set = load_set([Path(s) for s in sources])
     physics = read_physics(a.physics) if a.physics is not None else None
     spec = GameSpec(

@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from batter.base.atomic import check_output
+from batter.base.atomic import check_apart, check_output
 from batter.base.cli import ArgumentParser, add_seed, bounded_int, finite_float, run
 from batter.base.errors import BatterError
 from batter.base.reading import read_text
@@ -174,6 +174,7 @@ def fit(argv: list[str]) -> int:
     jitter = _jitter(a.jitter)
     out: Path = a.out or Path("runs") / f"calibrate-{a.observations.stem}"
     check_output(out, "--out", directory=True)
+    check_apart(out, "--out", {"--strokes": a.strokes})
     # Read once, before the fit: the bytes hashed are the bytes fitted (UTF-8 round-trips).
     observed = read_text(a.observations, "observations")
     shots = parse_observations(observed, str(a.observations))
@@ -255,10 +256,13 @@ def not_general(summary: Summary) -> str:
 
 
 def convert_cmd(argv: list[str]) -> int:
-    from batter.play.trace_shots import convert
+    from batter.play.trace_shots import PLAY_JSON, convert
 
     a = convert_parser().parse_args(argv)
     check_output(a.out, "--out")
+    # The play report is read for its play.json alone; a stroke directory, for all it holds.
+    played = a.report / PLAY_JSON if a.report.is_dir() else a.report
+    check_apart(a.out, "--out", {"trace": a.trace, "--report": played, "--strokes": a.strokes})
     strokes: list[StrokeTable] | None = load_dir(a.strokes) if a.strokes else None
     result = convert(a.trace, a.report, strokes, a.prefix)
     if not result.shots:
@@ -276,6 +280,7 @@ def synth_cmd(argv: list[str]) -> int:
 
     a = synth_parser().parse_args(argv)
     check_output(a.out, "--out")
+    check_apart(a.out, "--out", {"--strokes": a.strokes})
     changes: dict[str, float] = {}
     for item in a.set:
         name, sep, value = item.partition("=")

@@ -19,7 +19,7 @@ from typing import Any
 
 import optuna
 
-from batter.base.atomic import write_json
+from batter.base.atomic import check_apart, write_json
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.base.reading import read_json
@@ -230,6 +230,8 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         )
     root = RunFolder(out)
     root.check_usable()
+    for src in [p for p in (a.warm_start or []) if str(p) != "none"] + [a.physics]:
+        check_apart(out, "--out", {"--warm-start" if src != a.physics else "--physics": src})
     _check_kind(root, is_set, targets if a.resume and (a.set or a.targets is not None) else None)
     jobs: list[Job] = []
     notes: list[str] = []

@@ -429,3 +429,25 @@ def test_a_read_only_file_system_is_refused(tmp_path, monkeypatch):
     monkeypatch.setattr(atomic.os, "statvfs", lambda p: ReadOnly(real(p)))
     with pytest.raises(BatterError, match="read-only file system"):
         check_output(tmp_path / "t.csv", "--trace")
+
+
+def test_an_output_is_never_an_input_nor_inside_one(tmp_path):
+    d = tmp_path / "strokes"
+    d.mkdir()
+    (d / "a.json").write_text("{}")
+    (tmp_path / "t.csv").write_text("x")
+    refused = [
+        (tmp_path / "t.csv", {"trace": tmp_path / "t.csv"}, "it is the trace input"),
+        (d, {"--strokes": d}, "it is the --strokes input"),
+        (d / "a.json", {"--strokes": d}, "inside the --strokes folder"),
+        (d / "new" / "r", {"--strokes": d}, "inside the --strokes folder"),
+        (tmp_path, {"trace": tmp_path / "t.csv"}, "it holds the trace input"),
+        (tmp_path / "link", {"--strokes": d}, "it is the --strokes input"),  # a link to it
+    ]
+    (tmp_path / "link").symlink_to(d)
+    for out, inputs, why in refused:
+        with pytest.raises(BatterError, match=why):
+            atomic.check_apart(out, "--out", inputs)
+    # Beside an input, above a folder input, or with no input given: fine.
+    atomic.check_apart(tmp_path / "o.csv", "--out", {"trace": tmp_path / "t.csv", "x": None})
+    atomic.check_apart(tmp_path, "--out", {"--strokes": d})

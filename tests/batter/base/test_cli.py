@@ -1,6 +1,7 @@
 """The commands' ends: Ctrl-C, SIGTERM, a closed pipe, and outputs refused before the game."""
 
 import os
+import shutil
 import signal
 import stat
 import subprocess
@@ -12,6 +13,7 @@ from helpers import ROOT
 
 from batter.base.cli import EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, run
 from batter.base.errors import BatterError
+from batter.strokes.table import DEFAULT_DIR
 
 # What the installed batter-play runs (pyproject's [project.scripts]), without depending on the
 # scripts having been regenerated.
@@ -241,12 +243,18 @@ def test_head_reads_one_line_and_the_game_stops_without_a_traceback():
         (["--trace", "{dir}"], "it is a directory"),
         (["--report", "{file}"], "exists and is not a directory"),
         (["--video", "{dir}/v.avi"], "must end in .gif or .mp4"),
+        (["--strokes", "{strokes}", "--report", "{strokes}/r"], "inside the --strokes folder"),
+        (
+            ["--strokes", "{strokes}/search_left.json", "--trace", "{strokes}/search_left.json"],
+            "it is the --strokes input",
+        ),
     ],
 )
 def test_outputs_are_refused_before_the_game(tmp_path, args, message):
     f = tmp_path / "file"
     f.write_text("")
-    args = [a.format(file=f, dir=tmp_path) for a in args]
+    shutil.copytree(DEFAULT_DIR, tmp_path / "strokes", ignore=shutil.ignore_patterns("[!s]*"))
+    args = [a.format(file=f, dir=tmp_path, strokes=tmp_path / "strokes") for a in args]
     start = time.time()
     r = subprocess.run(
         [*PLAY, "--level", "hard", *args], capture_output=True, text=True, timeout=60

@@ -102,6 +102,9 @@ def _code(args: list[str]) -> int:
     [
         (["missing.csv", "--strokes", "strokes"], "no observations at"),
         (["synt", "--strokes", str(DEFAULT_DIR), "--out", "o.csv"], "did you mean synth"),
+        (["synth", "--strokes", str(DEFAULT_DIR), "--out", f"{DEFAULT_DIR}/o.csv"], "inside"),
+        (["obs.csv", "--strokes", str(DEFAULT_DIR), "--out", str(DEFAULT_DIR)], "--strokes input"),
+        (["convert", "obs.csv", "--report", ".", "--out", "obs.csv"], "it is the trace input"),
         (["convert", "missing.csv", "--report", ".", "--out", "o.csv"], "no trace at"),
         (
             ["synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv", "--set", "spin=1"],
