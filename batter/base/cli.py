@@ -15,6 +15,7 @@ from typing import Any, NoReturn
 
 from batter.base import early
 from batter.base.errors import BatterError
+from batter.base.numbers import decimal_float, decimal_int
 
 EXIT_USAGE = 2
 
@@ -29,7 +30,7 @@ class ArgumentParser(argparse.ArgumentParser):
 
 def non_negative_int(text: str) -> int:
     try:
-        v = int(text)
+        v = decimal_int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if v < 0:
@@ -59,7 +60,7 @@ def positive_int(text: str) -> int:
 
 def finite_float(text: str) -> float:
     try:
-        v = float(text)
+        v = decimal_float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(v):

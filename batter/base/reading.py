@@ -68,14 +68,10 @@ MAX_INT_DIGITS = 30
 turning it into a float would overflow."""
 
 
-def read_json(
-    path: Path | str,
-    what: str,
-    limit: int = MAX_INPUT_BYTES,
-    error: type[BatterError] = BatterError,
-) -> Any:
-    """``read_text`` parsed as strict JSON (no NaN or Infinity, no integer of more than
-    ``MAX_INT_DIGITS`` digits, nesting Python can follow), or ``error``."""
+def strict_json(text: str) -> Any:
+    """``text`` parsed as strict JSON: no NaN or Infinity, no integer of more than
+    ``MAX_INT_DIGITS`` digits, no key twice in one object (Python's parser keeps the last one
+    silently), nesting Python can follow. ValueError or RecursionError otherwise."""
 
     def refuse_constant(name: str) -> NoReturn:
         raise ValueError(f"{name} is not a JSON number")
@@ -85,9 +81,29 @@ def read_json(
             raise ValueError(f"an integer of {len(digits)} digits")
         return int(digits)
 
+    def once(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in pairs:
+            if k in out:
+                raise ValueError(f"key {k[:40]!r} given twice in one object")
+            out[k] = v
+        return out
+
+    return json.loads(
+        text, parse_constant=refuse_constant, parse_int=bounded_int, object_pairs_hook=once
+    )
+
+
+def read_json(
+    path: Path | str,
+    what: str,
+    limit: int = MAX_INPUT_BYTES,
+    error: type[BatterError] = BatterError,
+) -> Any:
+    """``read_text`` parsed as ``strict_json``, or ``error``."""
     text = read_text(path, what, limit, error)
     try:
-        return json.loads(text, parse_constant=refuse_constant, parse_int=bounded_int)
+        return strict_json(text)
     except (ValueError, RecursionError) as e:
         why = "it nests too deeply" if isinstance(e, RecursionError) else str(e)
         raise error(f"{what} {path} is not readable JSON: {why}") from None

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from batter.base.errors import BatterError
+from batter.base.numbers import decimal_int
 from batter.robot.fsm import Robot
 from batter.strokes.mix import load_set
 from batter.world.challenges import Challenge
@@ -103,7 +104,9 @@ def parse_seeds(text: str) -> range:
     from batter.base.cli import MAX_SEED
 
     try:
-        lo, hi = (int(v) for v in text.split(":")) if ":" in text else (0, int(text))
+        lo, hi = (
+            (decimal_int(v) for v in text.split(":")) if ":" in text else (0, decimal_int(text))
+        )
     except ValueError:
         raise BatterError(f"--seeds {text!r} must be A:B (seeds A to B-1) or N") from None
     if not 0 <= lo < hi or hi - 1 > MAX_SEED:

@@ -30,6 +30,7 @@ import numpy as np
 
 from batter.base.atomic import write_text
 from batter.base.errors import BatterError
+from batter.base.numbers import decimal_float
 from batter.base.reading import read_text
 
 COLUMNS = ("shot", "stroke", "t", "ball_x", "ball_y", "ball_z")
@@ -106,7 +107,7 @@ def parse_observations(text: str, source: str) -> list[Shot]:
         values = []
         for col, cell in zip(COLUMNS[2:], row[2:], strict=True):
             try:
-                v = float(cell)
+                v = decimal_float(cell)
             except ValueError:
                 raise _bad(source, line, f"{col} {cell[:20]!r} is not a number") from None
             if not math.isfinite(v):

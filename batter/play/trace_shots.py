@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from batter.base.errors import BatterError
+from batter.base.numbers import decimal_float
 from batter.base.reading import read_json, read_text
 from batter.play.observations import Shot
 from batter.strokes.table import NAME_PATTERN, StrokeTable
@@ -58,8 +59,8 @@ def _trace_rows(path: Path) -> tuple[np.ndarray, np.ndarray, list[str]]:
             t, pos, state = [], [], []
             for row in reader:
                 try:
-                    t.append(float(row["t"]))
-                    pos.append([float(row["ball_x"]), float(row["ball_y"]), float(row["ball_z"])])
+                    t.append(decimal_float(row["t"]))
+                    pos.append([decimal_float(row[c]) for c in ("ball_x", "ball_y", "ball_z")])
                 except (TypeError, ValueError):
                     raise BatterError(
                         f"trace {path} line {reader.line_num}: t or ball_* is not a number"

@@ -25,7 +25,7 @@ import numpy as np
 
 from batter.base.atomic import write_text
 from batter.base.errors import TableError
-from batter.base.reading import read_bytes
+from batter.base.reading import read_bytes, strict_json
 from batter.strokes.motion import Segment
 from batter.world import tx90l
 from batter.world.model import CONTROL_DT, LINES_X, SCORING_BOX
@@ -343,10 +343,6 @@ def validate(data: Any, source: str) -> StrokeTable:
         raise TableError(f"malformed stroke table {source}: {e}") from None
 
 
-def _reject_constant(name: str) -> NoReturn:
-    raise ValueError(f"{name} is not a JSON number")
-
-
 def _read(path: Path) -> bytes:
     """The bytes of a regular file, refusing others (a FIFO would block, a device not end)."""
     return read_bytes(path, "stroke table", MAX_TABLE_BYTES, TableError)
@@ -355,7 +351,7 @@ def _read(path: Path) -> bytes:
 def load(path: Path) -> StrokeTable:
     raw = _read(Path(path))
     try:
-        data = json.loads(raw.decode("utf-8"), parse_constant=_reject_constant)
+        data = strict_json(raw.decode("utf-8"))
     except (ValueError, RecursionError) as e:  # ValueError: bad JSON, bad UTF-8, NaN
         raise TableError(f"malformed stroke table {path}: {e}") from None
     return validate(data, str(path))

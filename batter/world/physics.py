@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from batter.base.errors import BatterError
-from batter.base.reading import read_bytes
+from batter.base.reading import read_bytes, strict_json
 from batter.world import tx90l
 from batter.world.contacts import ContactParams, Surface, restitution_of_damping_ratio
 
@@ -346,11 +346,8 @@ def read_physics(path: Path) -> PhysicsFile:
     path = Path(path)
     raw = read_bytes(path, "physics file", MAX_FILE_BYTES)
 
-    def reject(name: str) -> NoReturn:
-        raise ValueError(f"{name} is not JSON")
-
     try:
-        data = json.loads(raw.decode("utf-8"), parse_constant=reject)
+        data = strict_json(raw.decode("utf-8"))
         world = world_from_json(data)
         general = _generalizes(data)
     except (ValueError, RecursionError, OverflowError) as e:

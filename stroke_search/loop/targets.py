@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from batter.base.errors import BatterError
+from batter.base.numbers import decimal_float
 
 TARGETS = {"left": 0.6, "center": 0.0, "right": -0.6}
 """Named targets: goal-line y (m). Left is +y (the robot's left looking at the goal); the
@@ -24,7 +25,7 @@ def parse_target(text: str) -> tuple[str, float]:
     if text in TARGETS:
         return text, TARGETS[text]
     try:
-        y = float(text)
+        y = decimal_float(text)
     except ValueError:
         raise BatterError(
             f"unknown target {text!r}; choose left, center, right or a y in metres"
@@ -46,6 +47,12 @@ def parse_targets(text: str) -> list[tuple[str, float]]:
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise BatterError(f"--targets names {', '.join(dup)} more than once")
+    ys = [y for _, y in out]
+    twice = [n for n, y in out if ys.count(y) > 1]
+    if twice:
+        # Two tables for one target y: the robot would play one and never the other.
+        same = next(y for y in ys if ys.count(y) > 1)
+        raise BatterError(f"--targets {', '.join(twice)} aim at the same y ({same:+g} m)")
     return out
 
 

@@ -38,6 +38,21 @@ def test_round_trip(tmp_path):
     assert load(tmp_path / "a.json") == t
 
 
+def test_a_key_given_twice_is_refused(tmp_path):
+    """Python's JSON parser keeps the last of two equal keys silently; a table, a physics file
+    and every other JSON input refuse it (one parser, ``strict_json``)."""
+    from batter.world.physics import read_physics
+
+    save(flat(0.2), tmp_path / "a.json")
+    text = (tmp_path / "a.json").read_text()
+    (tmp_path / "a.json").write_text(text.replace('"name":', '"name": "x", "name":', 1))
+    with pytest.raises(BatterError, match="'name' given twice"):
+        load(tmp_path / "a.json")
+    (tmp_path / "p.json").write_text('{"format": 1, "format": 2}')
+    with pytest.raises(BatterError, match="'format' given twice"):
+        read_physics(tmp_path / "p.json")
+
+
 def test_a_killed_writers_temporary_is_not_a_table(tmp_path):
     """A writer killed before its rename leaves a hidden temporary (``.NAME.PID-X.tmp.json``,
     whole or torn): the directory still loads as its tables, and the temporary shadows none."""

@@ -100,7 +100,7 @@ def test_physics_file_round_trip(tmp_path):
         (lambda d: d["world"].update(servo_gain="fast"), "finite number"),
         (lambda d: d.update(held_out={"generalizes": "yes"}), "generalizes must be"),
         (lambda d: d.update(version=True), "version True"),
-        (lambda d: d["world"].update(servo_gain=10**400), "finite number"),
+        (lambda d: d["world"].update(servo_gain=10**400), "an integer of 401 digits"),
         (lambda d: d["world"].update(servo_gain=0.01), "servo_gain 0.01 is outside"),
         (lambda d: d["world"]["contacts"].update(stiffness=1e7), "stiffness 1e+07 is outside"),
         (lambda d: d["world"]["contacts"].update(ball_margin=0.05), "ball_margin 0.05"),

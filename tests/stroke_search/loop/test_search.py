@@ -294,7 +294,15 @@ def test_a_warm_start_table_with_bad_search_parameters_is_one_error(key, value):
 
 
 def test_targets():
+    from batter.base.errors import BatterError
+    from stroke_search.loop.targets import parse_targets
+
     assert parse_target("left") == ("left", 0.6)
+    for bad in ("0_5", "٠.٥", "0.5x"):  # read as numbers by Python's float, not by people
+        with pytest.raises(BatterError, match="unknown target"):
+            parse_target(bad)
+    with pytest.raises(BatterError, match="aim at the same y"):
+        parse_targets("left,0.6")
     assert parse_target("-0.35") == ("y-0.35", -0.35)
     # Targets that round to the same two decimals keep names (and studies) of their own.
     assert parse_target("0.351")[0] == "y+0.351" != parse_target("0.35")[0]
