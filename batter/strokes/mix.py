@@ -105,8 +105,19 @@ def _doubts(entries: list[LoadedTable]) -> list[str]:
             problems = verdict.get("problems")
             listed = problems if isinstance(problems, list) else []
             why = "; ".join(str(p) for p in listed) or "no reason recorded"
-            out.append(f"{e.path}: its search judged it NOT good enough to play ({why})")
+            out.append(f"{e.path}: its search judged it NOT good enough to play ({_shown(why)})")
     return out
+
+
+SHOWN_CHARS = 300
+"""Most characters of a table's own words shown on a terminal."""
+
+
+def _shown(text: str) -> str:
+    """A table's words as they may reach a terminal: control characters (line breaks, escape
+    sequences) written out, and cut to SHOWN_CHARS: a table is anyone's file."""
+    safe = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return safe if len(safe) <= SHOWN_CHARS else safe[:SHOWN_CHARS] + "..."
 
 
 def check_rest(entries: list[LoadedTable]) -> None:

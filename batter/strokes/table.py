@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from importlib.resources import files
 from pathlib import Path
 from typing import Any, NoReturn
@@ -255,6 +255,7 @@ def _object(v: object, what: str) -> dict[str, Any]:
 def _crossing(c: object, x: float) -> Crossing:
     where = f"crossing at x = {x}"
     c = _object(c, where)
+    _known(c, {"x", "reached", *UNMEASURED}, where)
     for k in ("x", "reached", *UNMEASURED):
         if k not in c:
             _fail(f"{where}: missing field {k!r}")
@@ -275,6 +276,14 @@ def _crossing(c: object, x: float) -> Crossing:
     return Crossing(cx, values["t"], values["t_std"], values["y"], values["y_std"], reached)
 
 
+def _known(d: dict[str, Any], known: set[str], where: str) -> None:
+    """A field the schema does not have is refused, not ignored: it is a typo or another
+    program's, and either way the table does not say what its writer meant."""
+    extra = sorted(set(d) - known)
+    if extra:
+        _fail(f"unknown fields in {where}: {', '.join(repr(k[:40]) for k in extra[:5])}")
+
+
 def _table(data: object) -> StrokeTable:
     """The table ``data`` (parsed JSON) describes, or _Bad saying what is wrong."""
     d = _object(data, "top level")
@@ -284,7 +293,9 @@ def _table(data: object) -> StrokeTable:
     for key in ("name", "waypoints", "frames", "crossings", "success_rate", "rollouts", "noise"):
         if key not in d:
             _fail(f"missing field {key!r}")
+    _known(d, {f.name for f in fields(StrokeTable)} | {"schema_version"}, "the top level")
     waypoints = _object(d["waypoints"], "waypoints")
+    _known(waypoints, set(WAYPOINTS), "waypoints")
     poses = {}
     for w in WAYPOINTS:
         q = waypoints.get(w)
@@ -297,6 +308,7 @@ def _table(data: object) -> StrokeTable:
             )
         ]
     frames = _object(d["frames"], "frames")
+    _known(frames, set(FRAME_KEYS), "frames")
     counts = {k: _integer(frames.get(k), f"frames[{k!r}]", 1, MAX_FRAMES) for k in FRAME_KEYS}
     raw = d["crossings"]
     if not isinstance(raw, list) or len(raw) != len(LINES_X):

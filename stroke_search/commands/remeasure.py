@@ -100,9 +100,17 @@ def body(argv: list[str] | None) -> int:
         check_tables_writable(d, names)
 
     def noise_of(t: StrokeTable) -> str:
-        return (
-            get_preset(a.noise).name if a.noise else (t.noise if t.noise in PRESETS else "default")
-        )
+        if a.noise:
+            return get_preset(a.noise).name
+        if t.noise not in PRESETS:
+            raise BatterError(
+                f"stroke table {t.name!r} was measured under noise {t.noise[:40]!r}, no preset "
+                "here: give --noise"
+            )
+        return t.noise
+
+    for _, t in found:
+        noise_of(t)  # every table's noise is known before any is measured
 
     done: list[tuple[Path, StrokeTable]] = []
     for noise in sorted({noise_of(t) for _, t in found}):

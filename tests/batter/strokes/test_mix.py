@@ -108,3 +108,21 @@ def test_a_missing_source_is_one_error(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(BatterError, match="no stroke tables"):
         load_set([tmp_path / "empty"])
+
+
+def test_a_tables_own_words_reach_the_terminal_tamed(tmp_path):
+    """A table is anyone's file: its verdict's words are shown with control characters written
+    out (no line break, no escape sequence reaches the terminal) and cut short."""
+    from batter.strokes.mix import SHOWN_CHARS
+
+    src = json.loads((DEFAULT_DIR / "search_left.json").read_text())
+    words = "two\nlines \x1b[31mred\r" + "x" * 10_000
+    bad = copy_table(
+        DEFAULT_DIR / "search_left.json",
+        tmp_path / "mine" / "search_left.json",
+        provenance={**src["provenance"], "verdict": {"playable": False, "problems": [words]}},
+    )
+    (line,) = load_set([bad.parent]).doubts
+    assert "\n" not in line and "\x1b" not in line and "\r" not in line
+    assert "two\\nlines \\x1b[31mred\\r" in line
+    assert len(line) < len(str(bad)) + SHOWN_CHARS + 100

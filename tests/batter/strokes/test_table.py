@@ -73,6 +73,10 @@ def test_a_killed_writers_temporary_is_not_a_table(tmp_path):
         (lambda d: d["waypoints"].__setitem__("poststroke", [0, 0]), "6 numbers"),
         (lambda d: d["frames"].__setitem__("stroke", 0), "positive integer"),
         (lambda d: d.update(success_rate=2.0), "success_rate"),
+        (lambda d: d.update(bogus=1), "unknown fields in the top level: 'bogus'"),
+        (lambda d: d["waypoints"].update(bogus=[0] * 6), "unknown fields in waypoints"),
+        (lambda d: d["frames"].update(bogus=3), "unknown fields in frames"),
+        (lambda d: d["crossings"][0].update(bogus=3), "unknown fields in crossing at x = 2.0"),
     ],
 )
 def test_malformed_tables(tmp_path, change, message):
@@ -117,3 +121,19 @@ def test_remeasure_refuses_two_tables_for_one_file(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "would both be written" in err[0]
     assert not out.exists()
+
+
+def test_remeasure_refuses_a_table_of_an_unknown_noise(tmp_path, capsys):
+    """Before, a table measured under a noise no preset names was measured under 'default',
+    silently."""
+    import dataclasses
+
+    from stroke_search.commands.remeasure import main
+
+    t = dataclasses.replace(flat(0.2), noise="nonsense")
+    save(t, tmp_path / "a.json")
+    before = (tmp_path / "a.json").read_bytes()
+    code = main([str(tmp_path / "a.json"), "--rollouts", "2"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "noise 'nonsense'" in err[0] and "--noise" in err[0]
+    assert (tmp_path / "a.json").read_bytes() == before
