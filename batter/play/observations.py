@@ -40,8 +40,10 @@ MAX_ROWS = 1_000_000
 """Most samples one file may hold."""
 MAX_T = 60.0
 """Latest sample time from a decision (s): the longest game lasts 60 s."""
-MAX_ABS_POSITION = 100.0
-"""Largest coordinate a sample may have (m); the field is 8 m by 4 m."""
+BOUNDS = ((-10.0, 10.0), (-10.0, 10.0), (-1.0, 10.0))
+"""Where an observed ball centre may be, per coordinate (m): the floor spans x -4..4 and
+y -2..2 with its top at z = 0, and a ball that falls off it is gone a metre below. A sample
+outside these is a unit, sign or column mistake, not a path to fit."""
 
 
 @dataclass(frozen=True)
@@ -116,8 +118,9 @@ def parse_observations(text: str, source: str) -> list[Shot]:
         t, pos = values[0], values[1:]
         if not 0.0 <= t <= MAX_T:
             raise _bad(source, line, f"t {t} is outside 0..{MAX_T} s")
-        if max(abs(p) for p in pos) > MAX_ABS_POSITION:
-            raise _bad(source, line, f"a coordinate is over {MAX_ABS_POSITION} m")
+        for col, v, (lo, hi) in zip(COLUMNS[3:], pos, BOUNDS, strict=True):
+            if not lo <= v <= hi:
+                raise _bad(source, line, f"{col} {v:g} is outside {lo:g}..{hi:g} m")
         entry = rows.setdefault(shot, (stroke, [], []))
         if entry[0] != stroke:
             raise _bad(source, line, f"shot {shot!r} names two strokes, {entry[0]} and {stroke}")

@@ -286,6 +286,10 @@ def _contacts(data: object) -> ContactParams:
     for name in ("bat", "floor", "goal", "goalie"):
         if name in d:
             s = _obj(d[name], f"world.contacts.{name}")
+            if set(s) - {"restitution", "friction"}:
+                _fail(
+                    f"world.contacts.{name} has unknown fields {sorted(set(s) - {'restitution', 'friction'})}"
+                )
             kw[name] = Surface(
                 _num(s.get("restitution"), f"{name}.restitution", 0.0, 1.0),
                 _num(s.get("friction"), f"{name}.friction", 0.0, 10.0),
@@ -311,6 +315,9 @@ def world_from_json(data: object) -> WorldPhysics:
     if type(version) is not int or version != VERSION:
         _fail(f"version {version!r} is not {VERSION}")
     w = _obj(d.get("world"), "world")
+    extra = set(w) - {"contacts", "servo_gain"}
+    if extra:  # as in world.contacts: a field no world has is a typo, not a default
+        _fail(f"world has unknown fields {sorted(extra)}")
     contacts = _contacts(w.get("contacts", {}))
     servo = _num(w.get("servo_gain", 1.0), "world.servo_gain", 0.01, 100.0)
     sigma = []

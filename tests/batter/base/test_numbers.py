@@ -34,3 +34,11 @@ def test_seeds_and_observations_take_decimals_only():
         parse_seeds("١:٣")
     with pytest.raises(BatterError, match="is not a number"):
         parse_observations("shot,stroke,t,ball_x,ball_y,ball_z\na,s,1_0,0,0,0\n", "o.csv")
+
+
+@pytest.mark.parametrize(
+    "cells, why", [("0,0,-5", "ball_z -5 is outside"), ("0,12,0.1", "ball_y 12")]
+)
+def test_an_observation_off_the_field_is_refused(cells, why):
+    with pytest.raises(BatterError, match=why):
+        parse_observations(f"shot,stroke,t,ball_x,ball_y,ball_z\na,s,0.1,{cells}\n", "o.csv")

@@ -62,7 +62,7 @@ def test_observation_rows_of_shots_may_interleave():
         ("a,s,0.2,0,0,0\na,s,0.1,0,0,0\n", "does not follow"),
         ("a,s,0.1,0,0,0\na,t,0.2,0,0,0\n", "names two strokes"),
         ("a/b,s,0.1,0,0,0\n", "not a valid name"),
-        ("a,s,0.1,0,0,1000\n", "over 100"),
+        ("a,s,0.1,0,0,1000\n", "ball_z 1000 is outside"),
     ],
 )
 def test_bad_observations_are_one_line(body, why):
@@ -95,6 +95,8 @@ def test_physics_file_round_trip(tmp_path):
         (lambda d: d.update(version=2), "version"),
         (lambda d: d["world"]["contacts"].update(rolling=-1), "rolling -1 is outside"),
         (lambda d: d["world"]["contacts"].update(extra=1), "unknown fields"),
+        (lambda d: d["world"].update(gravity=[0, 0, -9]), "world has unknown fields"),
+        (lambda d: d["world"]["contacts"]["bat"].update(spin=1), "bat has unknown fields"),
         (lambda d: d["parameters"].update(spin={"fitted": True}), "unknown parameter"),
         (lambda d: d["parameters"]["servo_gain"].update(value=3.0), "not what world holds"),
         (lambda d: d["world"].update(servo_gain="fast"), "finite number"),
