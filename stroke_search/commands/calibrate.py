@@ -233,8 +233,13 @@ def fit(argv: list[str]) -> int:
             f"{c.fitted.rms_m * 100:.1f} cm calibrated"
         )
         if summary.read:
+            counted = (
+                f"{summary.read}"
+                if summary.read == summary.shots
+                else f"{summary.read} of {summary.shots} whose goal-line crossing was seen"
+            )
             print(
-                f"held-out shots ({summary.read}): goal-line y error {summary.y_before * 100:.1f} -> "
+                f"held-out shots ({counted}): goal-line y error {summary.y_before * 100:.1f} -> "
                 f"{summary.y_after * 100:.1f} cm, time at x = 3.25 {summary.t_before:.3f} -> "
                 f"{summary.t_after:.3f} s (mean absolute)"
             )
