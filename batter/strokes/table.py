@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 from dataclasses import asdict, dataclass, field, fields
 from importlib.resources import files
@@ -392,6 +393,10 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
         if d.exists():
             raise TableError(f"{d} is not a directory of stroke tables")
         raise TableError(f"stroke directory {d} does not exist")
+    try:
+        os.listdir(d)  # pathlib's glob finds nothing in a folder it may not read
+    except OSError as e:
+        raise TableError(f"cannot read stroke directory {d}: {e.strerror or e}") from None
     tables = [load(p) for p in table_files(d)]
     if not tables:
         raise TableError(f"no stroke tables (*.json) in {d}")

@@ -1,6 +1,8 @@
 """Stroke tables: every shipped table loads and validates; bad ones are rejected."""
 
 import json
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -137,3 +139,32 @@ def test_remeasure_refuses_a_table_of_an_unknown_noise(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "noise 'nonsense'" in err[0] and "--noise" in err[0]
     assert (tmp_path / "a.json").read_bytes() == before
+
+
+@pytest.mark.skipif(shutil.which("setpriv") is None, reason="needs setpriv to drop privileges")
+def test_an_unreadable_stroke_directory_says_so():
+    """Before, a folder its reader may not list looked empty: "no stroke tables"."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    top = Path(tempfile.mkdtemp(dir="/tmp"))
+    try:
+        top.chmod(0o755)
+        d = top / "strokes"
+        d.mkdir()
+        save(flat(0.2), d / "a.json")
+        d.chmod(0o000 if os.geteuid() == 0 else 0o300)
+        code = f"from batter.strokes.table import load_dir; load_dir({str(d)!r})"
+        drop = ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups"]
+        cmd = [*(drop if os.geteuid() == 0 else []), sys.executable, "-c"]
+        env = {**os.environ, "HOME": "/"}
+        probe = subprocess.run([*cmd, "import batter.strokes.table"], capture_output=True, env=env)
+        if probe.returncode != 0:
+            pytest.skip("the checkout is not readable by the unprivileged user")
+        r = subprocess.run([*cmd, code], capture_output=True, text=True, env=env)
+        assert "cannot read stroke directory" in r.stderr and "Permission denied" in r.stderr
+    finally:
+        (top / "strokes").chmod(0o755)
+        shutil.rmtree(top)
