@@ -63,8 +63,12 @@ class RobotConfig:
     chase_zone_x: float = 0.3
     """While the ball is beyond this x (m) a goalie may chase, so goalie samples are kept out of
     the sine fits: the first goalie line is 2.0 m, and chasing starts 1.5 m short of it."""
-    trust_fraction: float = 0.5
-    """A sine fit is trusted for shooting once its history spans this fraction of its period."""
+    trust_fraction: float = 0.35
+    """A sine fit is trusted for shooting once its history spans this fraction of its period.
+    The chooser counts the fit's own standard error into every shot (``pred_k``); this only
+    keeps the first, least-sampled fits out. Half a period held the first shot to about 3.4 s
+    in every game; 0.35 (chosen on tuning seeds 300 to 339) brings the median first shot from
+    about 5.0 to 3.3 s there, and 0.25 let a blocked shot through in the plain game."""
     precycle_frames: int = 25
     learn_strokes: bool = True
     """Learn each stroke's bias in this game from the camera's view of its balls."""
