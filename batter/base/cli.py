@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -149,8 +150,14 @@ def _stdout_to_nowhere() -> None:
         pass
 
 
+LONG_DIGITS = re.compile(r"[0-9]{41,}")
+"""A run of digits too long to be read (an integer of 200 digits from someone's file)."""
+
+
 def one_line(message: str) -> str:
-    """``message`` with its line breaks shown as ``\\n`` (a file name may hold one)."""
+    """``message`` with its line breaks shown as ``\\n`` (a file name may hold one), and any
+    run of digits too long to read cut to its first 20 and its length."""
+    message = LONG_DIGITS.sub(lambda m: f"{m.group()[:20]}...({len(m.group())} digits)", message)
     return message.replace("\r", "\\r").replace("\n", "\\n")
 
 

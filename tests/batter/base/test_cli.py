@@ -40,6 +40,15 @@ def test_run_turns_each_ending_into_one_line_and_a_code(capsys):
     assert capsys.readouterr().err.splitlines() == ["p: error: bad", "p: interrupted"]
 
 
+def test_an_error_line_cuts_a_number_too_long_to_read(capsys):
+    def body() -> int:
+        raise BatterError(f"servo_gain {'7' * 200} is outside 0.01..100\nsecond")
+
+    assert run("p", body) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == f"p: error: servo_gain {'7' * 20}...(200 digits) is outside 0.01..100\\nsecond"
+
+
 def test_run_treats_sigterm_as_ctrl_c_and_then_restores_it(capsys):
     def body() -> int:
         os.kill(os.getpid(), signal.SIGTERM)
