@@ -28,7 +28,7 @@ import stat
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any, NoReturn
@@ -328,14 +328,18 @@ def check_output(
     _check_dir(parent, refuse)
 
 
-def check_apart(out: Path | str, what: str, inputs: Mapping[str, Path | str | None]) -> None:
+Inputs = Mapping[str, Path | str | None] | Iterable[tuple[str, Path | str | None]]
+"""What a command reads, each path named by the option that gives it (a name may repeat)."""
+
+
+def check_apart(out: Path | str, what: str, inputs: Inputs) -> None:
     """Raise BatterError if the output ``out`` (named ``what``) is one of ``inputs`` (each
-    named by what gives it, e.g. ``"--strokes"``), lies inside an input folder, or is a folder
-    holding an input file: writing it would replace or pollute what the command reads (a
-    stroke directory with a report's JSON in it no longer loads). To be called before any
-    work; paths are compared resolved, links followed."""
+    named by what gives it, e.g. ``"--strokes"``; None for one not given), lies inside an input
+    folder, or is a folder holding an input file: writing it would replace or pollute what the
+    command reads (a stroke directory with a report's JSON in it no longer loads). To be
+    called before any work; paths are compared resolved, links followed."""
     o = Path(out).resolve()
-    for name, given in inputs.items():
+    for name, given in inputs.items() if isinstance(inputs, Mapping) else inputs:
         if given is None:
             continue
         i = Path(given).resolve()

@@ -155,10 +155,12 @@ LONG_DIGITS = re.compile(r"[0-9]{41,}")
 
 
 def one_line(message: str) -> str:
-    """``message`` with its line breaks shown as ``\\n`` (a file name may hold one), and any
-    run of digits too long to read cut to its first 20 and its length."""
+    """``message`` as one line a terminal shows as it is: every control character (a line
+    break, an escape sequence, which a file name or anyone's file may hold) written out as
+    Python writes it (``\\n``, ``\\x1b``), and any run of digits too long to read cut to its
+    first 20 and its length."""
     message = LONG_DIGITS.sub(lambda m: f"{m.group()[:20]}...({len(m.group())} digits)", message)
-    return message.replace("\r", "\\r").replace("\n", "\\n")
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
 
 
 def _on_terminate(signum: int, frame: FrameType | None) -> None:

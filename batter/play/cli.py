@@ -226,10 +226,10 @@ def play(argv: list[str] | None = None) -> int:
         files = games_report.FILES if a.seeds is not None else play_report.FILES
         check_output(a.report, "--report", directory=True, inside=dict.fromkeys(files, False))
     sources = [str(p) for p in (a.strokes or [default_dir(get_challenge(a.challenge).strokes)])]
+    read = [*(("--strokes", s) for s in sources), ("--physics", a.physics)]
     for what, out in (("--trace", a.trace), ("--video", a.video), ("--report", a.report)):
         if out is not None:
-            for src in [*sources, a.physics]:
-                check_apart(out, what, {"--strokes" if src != a.physics else "--physics": src})
+            check_apart(out, what, read)
     stroke_set = load_set([Path(s) for s in sources])
     physics = read_physics(a.physics) if a.physics is not None else None
     spec = GameSpec(

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from batter.base.cli import one_line
 from batter.base.errors import StrokeSetError
 from batter.strokes.table import StrokeTable, load, table_files
 from batter.world import tx90l
@@ -114,9 +115,9 @@ SHOWN_CHARS = 300
 
 
 def _shown(text: str) -> str:
-    """A table's words as they may reach a terminal: control characters (line breaks, escape
-    sequences) written out, and cut to SHOWN_CHARS: a table is anyone's file."""
-    safe = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    """A table's words as they may reach a terminal (``one_line``), cut to SHOWN_CHARS: a
+    table is anyone's file."""
+    safe = one_line(text)
     return safe if len(safe) <= SHOWN_CHARS else safe[:SHOWN_CHARS] + "..."
 
 

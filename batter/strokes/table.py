@@ -382,8 +382,14 @@ def table_files(directory: Path) -> list[Path]:
     Each must be one: an entry so named that is a folder or a broken link is refused when it
     is loaded, by every command alike, rather than skipped by some. Hidden files are not
     tables: a writer killed before its rename leaves its temporary under a hidden name
-    (``batter.base.atomic``), and that must not shadow the table it was to replace."""
-    return sorted(p for p in Path(directory).glob("*.json") if not p.name.startswith("."))
+    (``batter.base.atomic``), and that must not shadow the table it was to replace. A folder
+    that may not be listed is a TableError (pathlib's glob would find nothing in it)."""
+    d = Path(directory)
+    try:
+        names = os.listdir(d)
+    except OSError as e:
+        raise TableError(f"cannot read stroke directory {d}: {e.strerror or e}") from None
+    return sorted(d / n for n in names if n.endswith(".json") and not n.startswith("."))
 
 
 def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
@@ -393,10 +399,6 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
         if d.exists():
             raise TableError(f"{d} is not a directory of stroke tables")
         raise TableError(f"stroke directory {d} does not exist")
-    try:
-        os.listdir(d)  # pathlib's glob finds nothing in a folder it may not read
-    except OSError as e:
-        raise TableError(f"cannot read stroke directory {d}: {e.strerror or e}") from None
     tables = [load(p) for p in table_files(d)]
     if not tables:
         raise TableError(f"no stroke tables (*.json) in {d}")

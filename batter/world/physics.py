@@ -276,20 +276,22 @@ def contacts_to_json(c: ContactParams) -> dict[str, Any]:
     return dataclasses.asdict(c)
 
 
-def _contacts(data: object) -> ContactParams:
-    d = _obj(data, "world.contacts")
-    known = {f.name for f in dataclasses.fields(ContactParams)}
+def _only(d: dict[str, Any], known: set[str], where: str) -> None:
+    """A field the format does not have is refused, not left at our value: it is a typo, and
+    the world would not be the one its file says."""
     extra = set(d) - known
     if extra:
-        _fail(f"world.contacts has unknown fields {sorted(extra)}")
+        _fail(f"{where} has unknown fields {sorted(extra)}")
+
+
+def _contacts(data: object) -> ContactParams:
+    d = _obj(data, "world.contacts")
+    _only(d, {f.name for f in dataclasses.fields(ContactParams)}, "world.contacts")
     kw: dict[str, Any] = {}
     for name in ("bat", "floor", "goal", "goalie"):
         if name in d:
             s = _obj(d[name], f"world.contacts.{name}")
-            if set(s) - {"restitution", "friction"}:
-                _fail(
-                    f"world.contacts.{name} has unknown fields {sorted(set(s) - {'restitution', 'friction'})}"
-                )
+            _only(s, {"restitution", "friction"}, f"world.contacts.{name}")
             kw[name] = Surface(
                 _num(s.get("restitution"), f"{name}.restitution", 0.0, 1.0),
                 _num(s.get("friction"), f"{name}.friction", 0.0, 10.0),
@@ -315,9 +317,7 @@ def world_from_json(data: object) -> WorldPhysics:
     if type(version) is not int or version != VERSION:
         _fail(f"version {version!r} is not {VERSION}")
     w = _obj(d.get("world"), "world")
-    extra = set(w) - {"contacts", "servo_gain"}
-    if extra:  # as in world.contacts: a field no world has is a typo, not a default
-        _fail(f"world has unknown fields {sorted(extra)}")
+    _only(w, {"contacts", "servo_gain"}, "world")
     contacts = _contacts(w.get("contacts", {}))
     servo = _num(w.get("servo_gain", 1.0), "world.servo_gain", 0.01, 100.0)
     sigma = []

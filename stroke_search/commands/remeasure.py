@@ -109,9 +109,8 @@ def body(argv: list[str] | None) -> int:
             )
         return t.noise
 
-    for _, t in found:
-        noise_of(t)  # every table's noise is known before any is measured
-
+    # The set of noises is taken whole before any table is measured: an unknown one is
+    # refused before anything is written.
     done: list[tuple[Path, StrokeTable]] = []
     for noise in sorted({noise_of(t) for _, t in found}):
         part = [(d, t) for d, t in found if noise_of(t) == noise]

@@ -230,8 +230,8 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         )
     root = RunFolder(out)
     root.check_usable()
-    for src in [p for p in (a.warm_start or []) if str(p) != "none"] + [a.physics]:
-        check_apart(out, "--out", {"--warm-start" if src != a.physics else "--physics": src})
+    warm = [("--warm-start", p) for p in a.warm_start or [] if str(p) != "none"]
+    check_apart(out, "--out", [*warm, ("--physics", a.physics)])
     _check_kind(root, is_set, targets if a.resume and (a.set or a.targets is not None) else None)
     jobs: list[Job] = []
     notes: list[str] = []
