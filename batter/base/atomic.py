@@ -338,17 +338,27 @@ def check_apart(out: Path | str, what: str, inputs: Inputs) -> None:
     folder, or is a folder holding an input file: writing it would replace or pollute what the
     command reads (a stroke directory with a report's JSON in it no longer loads). To be
     called before any work; paths are compared resolved, links followed."""
-    o = Path(out).resolve()
+    o = _resolved(out, what)
     for name, given in inputs.items() if isinstance(inputs, Mapping) else inputs:
         if given is None:
             continue
-        i = Path(given).resolve()
+        i = _resolved(given, name)
         if o == i:
             raise OutputError(f"cannot write {what} {out}: it is the {name} input")
         if i.is_dir() and i in o.parents:
             raise OutputError(f"cannot write {what} {out}: it is inside the {name} folder {given}")
         if o.is_dir() and not i.is_dir() and o in i.parents:
             raise OutputError(f"cannot write {what} {out}: it holds the {name} input {given}")
+
+
+def _resolved(path: Path | str, what: str) -> Path:
+    """``path`` with every link followed; a loop of links is refused in one line."""
+    try:
+        return Path(path).resolve()
+    except RuntimeError:  # a loop, before Python 3.13
+        raise OutputError(f"cannot use {what} {path}: a loop of symbolic links") from None
+    except OSError as e:
+        raise OutputError(f"cannot use {what} {path}: {_reason(e, Path(path))}") from None
 
 
 def _existing_ancestor(target: Path, refuse: Callable[[str], NoReturn]) -> Path:

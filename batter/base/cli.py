@@ -4,6 +4,8 @@ without a traceback on Ctrl-C, SIGTERM or a closed pipe."""
 from __future__ import annotations
 
 import argparse
+import errno
+import io
 import math
 import os
 import re
@@ -93,12 +95,25 @@ def run(prog: str, body: Callable[[], int]) -> int:
     - stdout closed by its reader (``batter-play | head -1``) ends the command quietly, exit
       code 141; its outputs are not written, as for any interrupted run.
     """
+    if sys.stdout is None:  # started with stdout closed: a print fails as any write would
+        sys.stdout = _ClosedStdout()
     previous = _terminate_as_interrupt()
+    interrupt = _remember_interrupts()
+    if not _DEPTH:  # a command's own run inside an installed command's is the same command
+        _STOPPED.clear()
+        _SAID.clear()
+    _DEPTH.append(prog)
+    unraisable = sys.unraisablehook
+    sys.unraisablehook = _stop_or_report
     stops: tuple[Any, Any] | None = None
     try:
         code = body()
-        if sys.stdout is not None:  # None when the command was started with stdout closed
-            sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
+        sys.stdout.flush()  # so that a closed pipe shows here, not at the interpreter's exit
+        if code == EXIT_INTERRUPTED or _STOPPED.is_set():
+            # A stop the command handled itself (a search keeps what it did), or one that a
+            # library swallowed (a KeyboardInterrupt raised inside a weakref callback is only
+            # "ignored"): the command still ends as a stopped one, and says so on stderr.
+            return _interrupted(prog)
         return code
     except BatterError as e:
         # One line, whatever a path or a value in the message holds.
@@ -112,17 +127,38 @@ def run(prog: str, body: Callable[[], int]) -> int:
         _stdout_to_nowhere()
         return EXIT_BROKEN_PIPE
     except OSError as e:
+        if e.filename is not None:
+            # A path no reader here foresaw (a name over the system's limit, a folder that may
+            # not be listed): it is named, whether it was to be read or written.
+            where = one_line(os.fsdecode(e.filename))
+            print(f"{prog}: error: {where}: {e.strerror or e}", file=sys.stderr)
+            return EXIT_USAGE
         # What a command writes to files fails as a BatterError; this is stdout itself (a full
         # disk behind it, a closed descriptor).
         _stdout_to_nowhere()
         print(f"{prog}: error: cannot write its output: {e.strerror or e}", file=sys.stderr)
         return EXIT_USAGE
     finally:
+        _DEPTH.pop()
+        sys.unraisablehook = unraisable
+        if interrupt is not None:
+            signal.signal(signal.SIGINT, interrupt)
         if stops is not None:  # a caller in the same process (a test) gets its handlers back
             signal.signal(signal.SIGINT, stops[0])
             signal.signal(signal.SIGTERM, stops[1])
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+class _ClosedStdout(io.TextIOBase):
+    """stdout of a command started without one: as ``ls >&-`` does, what it would print is an
+    error (EBADF), not lost in silence."""
+
+    def write(self, text: str) -> int:
+        raise OSError(errno.EBADF, "stdout is closed")
+
+    def flush(self) -> None:
+        pass
 
 
 def _interrupted(prog: str) -> int:
@@ -133,7 +169,9 @@ def _interrupted(prog: str) -> int:
             if threading.current_thread() is threading.main_thread():
                 signal.signal(signal.SIGINT, signal.SIG_IGN)
                 signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            print(f"{prog}: interrupted", file=sys.stderr)
+            if not _SAID.is_set():
+                _SAID.set()
+                print(f"{prog}: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         except KeyboardInterrupt:
             continue
@@ -152,15 +190,55 @@ def _stdout_to_nowhere() -> None:
 
 LONG_DIGITS = re.compile(r"[0-9]{41,}")
 """A run of digits too long to be read (an integer of 200 digits from someone's file)."""
+LONG_WORD = re.compile(r"\S{201,}")
+"""A run of characters without a space too long to be read (a 500,000-character value from
+someone's file); a path or a value that long is cut to its first 100."""
+LINE_CHARS = 2000
+"""Most characters of one message line: what a terminal user can still read."""
 
 
 def one_line(message: str) -> str:
     """``message`` as one line a terminal shows as it is: every control character (a line
     break, an escape sequence, which a file name or anyone's file may hold) written out as
-    Python writes it (``\\n``, ``\\x1b``), and any run of digits too long to read cut to its
-    first 20 and its length."""
+    Python writes it (``\\n``, ``\\x1b``), any run of digits too long to read cut to its
+    first 20 and its length, any word of over 200 characters to its first 100, and the whole
+    to ``LINE_CHARS``."""
     message = LONG_DIGITS.sub(lambda m: f"{m.group()[:20]}...({len(m.group())} digits)", message)
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+    message = LONG_WORD.sub(lambda m: f"{m.group()[:100]}...({len(m.group())} characters)", message)
+    line = "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+    return line if len(line) <= LINE_CHARS else f"{line[:LINE_CHARS]}...({len(line)} characters)"
+
+
+_STOPPED = threading.Event()
+"""Set by a Ctrl-C or SIGTERM that reached this process's default handlers while ``run`` ran."""
+_SAID = threading.Event()
+"""Set once the command has said that it was interrupted."""
+_DEPTH: list[str] = []
+"""The ``run`` calls under way, outermost first."""
+
+
+def _on_interrupt(signum: int, frame: FrameType | None) -> None:
+    _STOPPED.set()
+    raise KeyboardInterrupt
+
+
+def _stop_or_report(info: Any) -> None:
+    """Python's hook for an exception it cannot raise (in a weakref callback, a finalizer): a
+    stop that lands there is remembered, not printed as 'Exception ignored'."""
+    if isinstance(info.exc_value, KeyboardInterrupt):
+        _STOPPED.set()
+    else:
+        sys.__unraisablehook__(info)
+
+
+def _remember_interrupts() -> Any:
+    """Put ``_on_interrupt`` in the place of Python's own Ctrl-C handler; return the handler to
+    restore, if one was replaced. A handler a caller set (a test's, a search's) stays."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        return None
+    return signal.signal(signal.SIGINT, _on_interrupt)
 
 
 def _on_terminate(signum: int, frame: FrameType | None) -> None:
@@ -169,6 +247,7 @@ def _on_terminate(signum: int, frame: FrameType | None) -> None:
     if callable(handler):
         handler(signal.SIGINT, frame)
     else:
+        _STOPPED.set()
         raise KeyboardInterrupt
 
 

@@ -176,7 +176,10 @@ class Chooser:
         if sine_std is not None and self.pred_k > 0:
             pred_std = np.column_stack([sine_std(i, tc[:, i]) for i in range(3)])
             spread = np.hypot(spread, self.pred_k * pred_std)
-        clear = worst - BALL_RADIUS - k * spread
+        # A prediction of unknown error clears nothing, however little caution is asked for.
+        margin = np.full(spread.shape, np.inf)
+        np.multiply(k, spread, out=margin, where=np.isfinite(spread))
+        clear = worst - BALL_RADIUS - margin
         clear = np.where(np.isfinite(clear), clear, -np.inf)
         in_mouth = MOUTH - np.abs(self.goal_y) - k * self.goal_std
         in_mouth = np.where(np.isfinite(in_mouth), in_mouth, np.inf)
@@ -226,11 +229,14 @@ class Chooser:
         offset_now: np.ndarray,
         caution: float = 1.0,
         sine_std: SineSpread | None = None,
+        threshold: float | None = None,
     ) -> Shot | None:
-        """The stroke with the largest least clearance, if that clears ``threshold``."""
+        """The stroke with the largest least clearance, if that clears ``threshold`` (m; the
+        chooser's own when None)."""
         shots = self.evaluate(t, sine, offset_now, caution, sine_std)
         best = max(shots, key=lambda s: s.clearance)
-        return best if best.clearance > self.threshold else None
+        least = self.threshold if threshold is None else threshold
+        return best if best.clearance > least else None
 
 
 def _gap(y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

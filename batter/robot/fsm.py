@@ -29,7 +29,7 @@ from batter.robot.estimator import Estimate, StateEstimator
 from batter.robot.goalie_feed import GoalieFeed
 from batter.robot.learner import StrokeLearner
 from batter.robot.predictor import SineFit, SinePredictor
-from batter.robot.urgency import caution, shot_cycle
+from batter.robot.urgency import caution, shot_cycle, shot_threshold
 from batter.strokes.motion import MotionQueue, Segment
 from batter.strokes.table import StrokeTable
 from batter.world.interface import Observation, Setpoint
@@ -76,6 +76,12 @@ class RobotConfig:
     """Urgency: with at least this many shot cycles of time left per ball not yet played, every
     shot is judged with full caution (``sigma_k`` spreads); with one cycle or less, on its mean
     path alone; linearly in between (cycles)."""
+    urgent_threshold: float = -0.02
+    """Least clearance worth a shot when caution is 0 (m), the threshold moving from
+    ``threshold`` to it as caution falls. With a cycle or less left per ball, a ball not shot
+    is lost for sure, and one whose mean path grazes a goalie's box by 2 cm still scores
+    often. Chosen on tuning seeds 300 to 399 (at 0.03, as ``threshold``: ``all`` 98.7 / 80 ->
+    99.2 / 90, ``all2x`` 91.8 -> 93.2; -0.1 blocked twice as many balls)."""
 
 
 @dataclass
@@ -182,8 +188,10 @@ class Robot:
         if not self._fits_trusted():
             self.waited["fits not trusted yet"] += 1
             return
+        care = self.caution(obs.t)
+        least = shot_threshold(care, self.config.threshold, self.config.urgent_threshold)
         shot = self.chooser.choose(
-            obs.t, self.sine_model, self.feed.offsets(), self.caution(obs.t), self.sine_std
+            obs.t, self.sine_model, self.feed.offsets(), care, self.sine_std, least
         )
         if shot is None:
             self.waited["no clear hole"] += 1

@@ -40,3 +40,10 @@ def caution(time_left: float, balls_left: int, cycle: float, relaxed_slack: floa
     slack = time_left / balls_left / cycle
     lo, hi = 1.0, relaxed_slack
     return float(np.clip((slack - lo) / (hi - lo), 0.0, 1.0)) if hi > lo else 1.0
+
+
+def shot_threshold(caution: float, calm: float, urgent: float) -> float:
+    """The least clearance worth a shot (m): ``calm`` (m) at full caution, ``urgent`` (m) at
+    none, linearly in between. A ball never shot is lost for sure, so with one cycle or less
+    left per ball a shot whose mean path grazes a goalie still beats waiting for a hole."""
+    return calm * caution + urgent * (1.0 - caution)

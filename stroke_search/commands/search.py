@@ -10,6 +10,7 @@ batter-search (--target T | --targets T,T,... | --set) [--trials 500] [--rollout
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections import Counter
@@ -39,7 +40,7 @@ from stroke_search.loop.search import (
     with_verdict,
     write_outputs,
 )
-from stroke_search.loop.study import open_storage, peek_study, sqlite_file
+from stroke_search.loop.study import JOURNAL_NAME, open_storage, peek_study, sqlite_file
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
 from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
@@ -270,6 +271,14 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
                 f"--resume: this run's storage {cfg.storage} names no database file from here "
                 f"({db.absolute()}): run it from the folder it was started in"
             )
+        journal = folder.root / JOURNAL_NAME
+        if cfg.resume and folder.config.is_file() and cfg.storage is None:
+            if not os.path.lexists(journal):
+                # A new study there would pass for the old one continued.
+                raise BatterError(
+                    f"--resume: {folder.root} holds a search's config.json but no {JOURNAL_NAME}: "
+                    "its study is gone, so there is nothing to continue"
+                )
         # A study that cannot be continued or begun is refused before any target runs.
         peek_study(cfg.storage, folder.root, cfg.study_name, RULES, cfg.resume)
         if cfg.physics is not None:  # given now, or a resume's own (its config's)

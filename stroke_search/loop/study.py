@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 import sys
 import time
 from pathlib import Path
@@ -86,6 +88,10 @@ def _in_memory(url: str) -> bool:
     )
 
 
+CONNECT_TIMEOUT = 10
+"""Longest wait for a database server to answer a new connection (s)."""
+
+
 def open_storage(
     url: str | None, run_dir: Path, repair: bool = True
 ) -> optuna.storages.BaseStorage:
@@ -97,6 +103,10 @@ def open_storage(
 
         path = run_dir / JOURNAL_NAME
         try:
+            st = os.stat(path) if os.path.lexists(path) else None
+            if st is not None and not stat.S_ISREG(st.st_mode):
+                # A device or a pipe would be read without end or wait for a writer forever.
+                raise StorageError(f"journal {path} is not a regular file")
             run_dir.mkdir(parents=True, exist_ok=True)
             # A worker killed mid-append leaves a torn last line.
             cut = repair_journal(path) if repair else 0
@@ -129,10 +139,14 @@ def open_storage(
             raise StorageError(
                 "a PostgreSQL storage needs the psycopg driver: pip install -e '.[postgres]'"
             ) from None
+    engine: dict[str, Any] = {}
+    if url.startswith("postgresql") and "connect_timeout" not in url:
+        # A server that takes the connection but never answers would hold the search forever.
+        engine["connect_args"] = {"connect_timeout": CONNECT_TIMEOUT}
     last: Exception | None = None
     for attempt in range(3):
         try:
-            return optuna.storages.RDBStorage(url, heartbeat_interval=None)
+            return optuna.storages.RDBStorage(url, engine_kwargs=engine, heartbeat_interval=None)
         except Exception as e:  # sqlalchemy raises many kinds; all mean the same to a user
             last = e
             # Workers started together race to create the schema; the loser finds it made.

@@ -212,8 +212,9 @@ def test_a_full_or_closed_stdout_is_one_line(args):
         close_fds=True,
         preexec_fn=lambda: os.close(1),
     )
-    assert r.returncode == (0 if args[1] == "easy" else 2) and "Traceback" not in r.stderr
-    assert r.stderr == "" if args[1] == "easy" else "unknown level" in one_line(r.stderr)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.splitlines()) == 1
+    assert ("stdout is closed" if args[1] == "easy" else "unknown level") in r.stderr
 
 
 def test_the_entry_modules_hold_the_stops_from_their_first_line():
@@ -283,3 +284,56 @@ def test_a_trace_to_dev_null_plays_and_leaves_the_device():
     )
     assert r.returncode == 0 and r.stdout.startswith("score: "), r.stderr
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+def test_a_stop_that_python_could_not_raise_still_ends_the_command(capsys):
+    """A Ctrl-C that lands in a weakref callback is only 'ignored' by Python, and the command
+    would go on to exit 0; it ends as an interrupted one, in one line."""
+    import weakref
+
+    class Thing:
+        pass
+
+    def body() -> int:
+        def stop(_ref: object) -> None:
+            raise KeyboardInterrupt
+
+        thing = Thing()
+        ref = weakref.ref(thing, stop)
+        del thing
+        assert ref() is None
+        return 0
+
+    assert run("p", body) == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "p: interrupted\n"
+    assert run("p", lambda: 0) == 0  # the next command starts afresh
+
+
+def test_a_command_stopped_gently_says_so_once(capsys):
+    assert run("p", lambda: EXIT_INTERRUPTED) == EXIT_INTERRUPTED
+    assert run("q", lambda: run("q", lambda: EXIT_INTERRUPTED)) == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "p: interrupted\nq: interrupted\n"
+
+
+def test_an_error_line_is_cut_to_what_can_be_read(capsys):
+    from batter.base.cli import LINE_CHARS
+
+    def body() -> int:
+        raise BatterError(f"direction {'x' * 500_000!r} is not a number; " + "word " * 2000)
+
+    assert run("p", body) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and len(err) < LINE_CHARS + 100
+    assert "xxxxxxxxxx...(500002 characters)" in err
+
+
+def test_an_unforeseen_file_error_names_its_path(tmp_path, capsys):
+    long = tmp_path / ("a" * 300)
+
+    def body() -> int:
+        long.read_text()
+        return 0
+
+    assert run("p", body) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "File name too long" in err and "cannot write" not in err

@@ -87,3 +87,15 @@ def test_chase_model_matches_the_world_rule():
                 # Within two control steps of chase: the zone's edges fall between steps.
                 step = level.chase_speed * CONTROL_DT
                 assert g.offset[i] == pytest.approx(predicted[i], abs=2 * step + 1e-9)
+
+
+def test_a_threshold_given_to_choose_replaces_the_choosers_own():
+    strokes = [flat(0.0)]
+    c = Chooser(strokes, 0.0, **OURS)
+    # Goalie 1's box [-0.56, -0.06] ends 0.06 m from the path: 0.06 - 0.075 of ball radius.
+    goalies = still([-0.56, 5.0, 5.0])
+    least = c.evaluate(0.0, goalies, np.zeros(3), caution=0.0)[0].clearance
+    assert least == pytest.approx(0.06 - 0.075)
+    assert c.choose(0.0, goalies, np.zeros(3), caution=0.0) is None
+    assert c.choose(0.0, goalies, np.zeros(3), caution=0.0, threshold=least - 1e-3) is not None
+    assert c.choose(0.0, goalies, np.zeros(3), caution=0.0, threshold=least + 1e-3) is None

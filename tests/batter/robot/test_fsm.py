@@ -1,5 +1,6 @@
 """FSM transitions against a fake world: blobs from the real detector, a scripted arm."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -129,3 +130,22 @@ def test_a_short_game_end_to_end_scores():
     assert g.referee.goals >= 1
     assert g.referee.penalties.total == 0
     assert r.shots and all(s.shot.clearance > r.config.threshold for s in r.shots)
+
+
+def grazing(i, t):
+    """Goalie 1's box ends 0.09 m short of the path, 1.5 cm of clearance past the ball's
+    radius: under the calm threshold, over the urgent one; the others far away."""
+    return -0.59 + 0.002 * math.sin(t) if i == 0 else far(i, t)
+
+
+def test_a_narrow_hole_is_taken_only_when_time_runs_short():
+    config = RobotConfig(threshold=0.05, urgent_threshold=-0.02)
+    hard = get_level("hard", "report")
+    calm = Robot([flat(0.0)], hard, config)
+    FakeWorld(grazing).run(calm, 300)
+    assert not calm.shots
+    # Ten balls and 12 s: under one shot cycle a ball, so every shot is judged on its mean.
+    rushed = Robot([flat(0.0)], dataclasses.replace(hard, time_limit=12.0), config)
+    FakeWorld(grazing).run(rushed, 300)
+    assert rushed.shots and rushed.shots[0].swung
+    assert -0.02 < rushed.shots[0].shot.clearance < 0.05

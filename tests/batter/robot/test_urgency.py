@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from batter.robot.urgency import READY_WAIT, caution, shot_cycle
+from batter.robot.urgency import READY_WAIT, caution, shot_cycle, shot_threshold
 from batter.strokes.table import DEFAULT_DIR, load_dir
 from batter.world.model import CONTROL_DT
 
@@ -33,3 +33,12 @@ def test_a_shot_cycle_is_the_median_strokes_decision_to_next_ready_ball():
         )
     assert cycle == pytest.approx(float(np.median(per)))
     assert 1.0 < cycle < 3.0  # a ball reaches the goal in about a second, then rest and ready
+
+
+def test_the_threshold_falls_from_calm_to_urgent_with_caution():
+    assert shot_threshold(1.0, 0.03, -0.02) == pytest.approx(0.03)
+    assert shot_threshold(0.0, 0.03, -0.02) == pytest.approx(-0.02)
+    assert shot_threshold(0.5, 0.03, -0.02) == pytest.approx(0.005)
+    c = np.linspace(0, 1, 11)
+    t = [shot_threshold(x, 0.03, -0.02) for x in c]
+    assert all(a < b for a, b in itertools.pairwise(t))

@@ -119,3 +119,33 @@ def test_journal_op_codes_are_optunas():
     # The repair reads Optuna's journal format; a renamed or renumbered op code shows here.
     assert {0, 4, 5, 6, 8} <= workers.JOURNAL_OPS
     assert os.path.basename(JOURNAL_NAME) == "study.journal"
+
+
+@pytest.mark.parametrize("kind", ["null", "zero", "fifo", "dir"])
+def test_a_journal_that_is_not_a_regular_file_is_refused_at_once(tmp_path, kind):
+    """/dev/zero would be read without end, a pipe waits for a writer forever, /dev/null was
+    a traceback from inside Optuna."""
+    path = tmp_path / JOURNAL_NAME
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "dir":
+        path.mkdir()
+    else:
+        path.symlink_to(f"/dev/{kind}")
+    with pytest.raises(StorageError, match="is not a regular file"):
+        open_storage(None, tmp_path)
+
+
+def test_a_postgresql_server_that_never_answers_is_given_up(tmp_path, monkeypatch):
+    """A listening socket that never speaks: the connection times out in one line."""
+    import socket
+
+    from stroke_search.loop import study
+
+    monkeypatch.setattr(study, "CONNECT_TIMEOUT", 1)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        url = f"postgresql://u@127.0.0.1:{s.getsockname()[1]}/x"
+        with pytest.raises(StorageError, match="cannot open storage .*timeout"):
+            open_storage(url, tmp_path)
