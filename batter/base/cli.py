@@ -16,7 +16,7 @@ from collections.abc import Callable
 from types import FrameType
 from typing import Any, NoReturn
 
-from batter.base import early
+from batter.base import early, plot_cache
 from batter.base.errors import BatterError
 from batter.base.numbers import decimal_float, decimal_int
 
@@ -268,6 +268,8 @@ def launch(prog: str, module: str) -> int:
     Ctrl-C and SIGTERM are held while the modules load: a KeyboardInterrupt raised inside an
     extension module's initialisation (MuJoCo's) comes out as an ImportError. Held, the signal
     arrives as soon as the import is done, and ends the command in one line as any other."""
+
+    plot_cache.ensure_writable()
 
     def body() -> int:
         if not hasattr(signal, "pthread_sigmask"):  # no signal masks on this platform

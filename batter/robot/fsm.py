@@ -76,12 +76,13 @@ class RobotConfig:
     """Urgency: with at least this many shot cycles of time left per ball not yet played, every
     shot is judged with full caution (``sigma_k`` spreads); with one cycle or less, on its mean
     path alone; linearly in between (cycles)."""
-    urgent_threshold: float = -0.02
+    urgent_threshold: float = 0.03
     """Least clearance worth a shot when caution is 0 (m), the threshold moving from
-    ``threshold`` to it as caution falls. With a cycle or less left per ball, a ball not shot
-    is lost for sure, and one whose mean path grazes a goalie's box by 2 cm still scores
-    often. Chosen on tuning seeds 300 to 399 (at 0.03, as ``threshold``: ``all`` 98.7 / 80 ->
-    99.2 / 90, ``all2x`` 91.8 -> 93.2; -0.1 blocked twice as many balls)."""
+    ``threshold`` to it as caution falls: a ball never shot is lost for sure. Kept at
+    ``threshold``: -0.02 gained on tuning seeds 300 to 399 on hard (``all`` 98.7 / 80 -> 99.2 /
+    90, ``all2x`` 91.8 -> 93.2), but not on the report seeds 1000 to 1039 (``all`` 99.0 ->
+    98.75, ``encoders`` 99.75 -> 99.5, ``all2x`` 89.25 -> 88.75), and the hand-tuned strokes lost
+    on medium (95.0 -> 91.5, seeds 0 to 19)."""
 
 
 @dataclass

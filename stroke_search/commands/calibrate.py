@@ -305,6 +305,10 @@ def synth_cmd(argv: list[str]) -> int:
         unknown = [n for n in wanted if n not in by_name]
         if unknown:
             raise BatterError(f"--only: no stroke {', '.join(unknown)} in {a.strokes}")
+        twice = sorted({n for n in wanted if wanted.count(n) > 1})
+        if twice:
+            # Its shots would be numbered twice over, and the observations refused when read.
+            raise BatterError(f"--only names {', '.join(twice)} twice")
         tables = [by_name[n] for n in wanted]
     shots = synthetic_shots(
         world, list(tables), a.shots, Camera(a.rate, a.noise), a.seed, _jitter(a.jitter)

@@ -40,20 +40,22 @@ def parser() -> ArgumentParser:
 
 
 def tables_of(sources: list[Path]) -> list[tuple[Path, StrokeTable]]:
+    """Each table of ``sources`` with the file it was read from."""
     found: list[tuple[Path, StrokeTable]] = []
     for src in sources:
         if src.is_dir():
-            found += [(p.parent, load(p)) for p in table_files(src)]
+            found += [(p, load(p)) for p in table_files(src)]
         else:
-            found.append((src.parent, load(src)))
+            found.append((src, load(src)))
     if not found:
         raise BatterError("no stroke tables (*.json) in " + ", ".join(map(str, sources)))
     return found
 
 
-def check_tables_writable(directory: Path, names: list[str]) -> None:
-    """Before any measuring: every table this run writes into ``directory`` can be written."""
-    check_output(directory, "--out", directory=True, inside={f"{n}.json": False for n in names})
+def check_tables_writable(directory: Path, files: list[str]) -> None:
+    """Before any measuring: every table file this run writes into ``directory`` can be
+    written."""
+    check_output(directory, "--out", directory=True, inside={f: False for f in files})
 
 
 def show(t: StrokeTable) -> str:
@@ -71,7 +73,7 @@ def body(argv: list[str] | None) -> int:
             raise BatterError("--hand-tuned measures the report's strokes: give no tables with it")
         noise = get_preset(a.noise or "default").name
         specs = hand_specs()
-        check_tables_writable(a.out or HAND_DIR, [s.name for s in specs])
+        check_tables_writable(a.out or HAND_DIR, [f"{s.name}.json" for s in specs])
         source: dict[str, object] = {"source": "hand-tuned strokes of the report, re-measured"}
         tables, _ = measure(hand_engine(noise), specs, noise, a.rollouts, a.seed, source)
         for t in tables:
@@ -86,16 +88,18 @@ def body(argv: list[str] | None) -> int:
     found = tables_of(a.sources)
     into: dict[Path, list[str]] = {}
     dest: dict[Path, Path] = {}
-    for d, t in found:
-        target = (a.out or d) / f"{t.name}.json"
+    for src, _ in found:
+        # A table is written back under its own file's name (in place, over it): written under
+        # its table name beside it, the folder would hold two tables of one name.
+        target = a.out / src.name if a.out else src
         if target in dest:
             # Each would overwrite the other: the run would keep one of two measurements.
             raise BatterError(
-                f"tables named {t.name} in {dest[target]} and {d} would both be written to "
-                f"{target}; re-measure them separately"
+                f"tables {dest[target]} and {src} would both be written to {target}; "
+                "re-measure them separately"
             )
-        dest[target] = d
-        into.setdefault(a.out or d, []).append(t.name)
+        dest[target] = src
+        into.setdefault(target.parent, []).append(target.name)
     for d, names in into.items():
         check_tables_writable(d, names)
 
@@ -113,11 +117,11 @@ def body(argv: list[str] | None) -> int:
     # refused before anything is written.
     done: list[tuple[Path, StrokeTable]] = []
     for noise in sorted({noise_of(t) for _, t in found}):
-        part = [(d, t) for d, t in found if noise_of(t) == noise]
+        part = [(src, t) for src, t in found if noise_of(t) == noise]
         measured = remeasure([t for _, t in part], rest, noise, a.rollouts, a.seed)
-        done += [(a.out or d, t) for (d, _), t in zip(part, measured, strict=True)]
-    for d, t in done:
-        save(t, d / f"{t.name}.json")
+        done += [(src, t) for (src, _), t in zip(part, measured, strict=True)]
+    for src, t in done:
+        save(t, a.out / src.name if a.out else src)
         print(show(t))
     return 0
 

@@ -272,13 +272,13 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
                 f"({db.absolute()}): run it from the folder it was started in"
             )
         journal = folder.root / JOURNAL_NAME
-        if cfg.resume and folder.config.is_file() and cfg.storage is None:
-            if not os.path.lexists(journal):
-                # A new study there would pass for the old one continued.
-                raise BatterError(
-                    f"--resume: {folder.root} holds a search's config.json but no {JOURNAL_NAME}: "
-                    "its study is gone, so there is nothing to continue"
-                )
+        resumed = cfg.resume and folder.config.is_file() and cfg.storage is None
+        if resumed and not os.path.lexists(journal):
+            # A new study there would pass for the old one continued.
+            raise BatterError(
+                f"--resume: {folder.root} holds a search's config.json but no {JOURNAL_NAME}: "
+                "its study is gone, so there is nothing to continue"
+            )
         # A study that cannot be continued or begun is refused before any target runs.
         peek_study(cfg.storage, folder.root, cfg.study_name, RULES, cfg.resume)
         if cfg.physics is not None:  # given now, or a resume's own (its config's)

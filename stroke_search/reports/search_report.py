@@ -868,7 +868,7 @@ def winner_html(w: StrokeTable, rel: str, path: str) -> str:
         f"Setup {w.setup_time:.2f} s from the decision to the swing, contact at "
         f"{num(w.contact_time, '.2f')} s, ball {w.ball_speed:.2f} m/s at the first goalie line, "
         f"goal line reached at {num(w.crossings[-1].t, '.2f')} ± {num(w.crossings[-1].t_std, '.2f')} s; "
-        f"trial {w.provenance.get('trial', '?')}.</p>"
+        f"trial {html.escape(str(w.provenance.get('trial', '?')))}.</p>"
         + (f"<p>Parameters: {html.escape(p)}.</p>" if p else "")
     )
 
@@ -890,7 +890,7 @@ def candidates_html(
         fig_rows.append(
             [
                 html.escape(r.name),
-                str(n) if n is not None else "–",
+                html.escape(str(n)) if n is not None else "–",
                 num(tr.value if tr is not None else None, ".3f"),
                 num(r.terms["total"], ".3f"),
                 num(r.success_rate, ".2f"),

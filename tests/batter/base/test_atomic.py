@@ -456,7 +456,7 @@ def test_an_output_is_never_an_input_nor_inside_one(tmp_path):
 def test_a_loop_of_links_as_an_output_or_an_input_is_one_line(tmp_path):
     (tmp_path / "a").symlink_to(tmp_path / "b")
     (tmp_path / "b").symlink_to(tmp_path / "a")
-    with pytest.raises(BatterError, match="cannot use --out .*a loop of symbolic links"):
+    with pytest.raises(BatterError, match=r"cannot use --out .*a loop of symbolic links"):
         atomic.check_apart(tmp_path / "a", "--out", {"--strokes": tmp_path / "s"})
-    with pytest.raises(BatterError, match="cannot use --warm-start .*a loop of symbolic links"):
+    with pytest.raises(BatterError, match=r"cannot use --warm-start .*a loop of symbolic links"):
         atomic.check_apart(tmp_path / "o", "--out", {"--warm-start": tmp_path / "b"})

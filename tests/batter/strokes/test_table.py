@@ -168,3 +168,23 @@ def test_an_unreadable_stroke_directory_says_so():
     finally:
         (top / "strokes").chmod(0o755)
         shutil.rmtree(top)
+
+
+def test_remeasure_in_place_writes_each_table_over_its_own_file(tmp_path, capsys):
+    """A table in a file not named after it was written beside it under its name, and the
+    folder then held two tables of one name, which no command loads."""
+    import shutil
+
+    from stroke_search.commands.remeasure import main
+
+    d = tmp_path / "mine"
+    d.mkdir()
+    shutil.copy(HAND_DIR / "hand_center.json", d / "my_centre.json")
+    before = load(d / "my_centre.json")
+    assert main([str(d), "--rollouts", "4", "--noise", "low"]) == 0
+    assert sorted(p.name for p in d.iterdir()) == ["my_centre.json"]
+    after = load_dir(d)[0]
+    assert after.name == before.name and after.rollouts == 4 and after.noise == "low"
+    out = tmp_path / "out"
+    assert main([str(d), "--rollouts", "4", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["my_centre.json"]

@@ -122,6 +122,13 @@ def _code(args: list[str]) -> int:
             ],
             "given twice",
         ),
+        (
+            [
+                *("synth", "--strokes", str(DEFAULT_DIR), "--out", "o.csv"),
+                *("--only", "search_left,search_center,search_left"),
+            ],
+            "names search_left twice",
+        ),
         (["obs.csv", "--strokes", "obs.csv"], "is not a directory of stroke tables"),
         (["/dev/zero", "--strokes", str(DEFAULT_DIR)], "not a regular file"),
         (["obs.csv", "--strokes", str(DEFAULT_DIR), "--params", "bat_spin"], "unknown parameter"),

@@ -147,5 +147,5 @@ def test_a_postgresql_server_that_never_answers_is_given_up(tmp_path, monkeypatc
         s.bind(("127.0.0.1", 0))
         s.listen()
         url = f"postgresql://u@127.0.0.1:{s.getsockname()[1]}/x"
-        with pytest.raises(StorageError, match="cannot open storage .*timeout"):
+        with pytest.raises(StorageError, match=r"cannot open storage .*timeout"):
             open_storage(url, tmp_path)

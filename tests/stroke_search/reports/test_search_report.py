@@ -300,3 +300,16 @@ def test_a_comparison_fan_draws_every_mean_path():
     rs = [with_paths([0.6]), with_paths([0.2])]
     assert fan_data(["a", "b"], rs, winner=0).means == ()
     assert fan_data(["a", "b"], rs, winner=0, means=True).means == (0, 1)
+
+
+def test_what_a_table_says_of_itself_is_text_in_the_page_not_markup():
+    """A table's provenance is anyone's file: its trial went into the page as it was."""
+    import dataclasses
+
+    from stroke_search.reports.search_report import candidates_html, winner_html
+
+    evil = "<script>alert(1)</script>"
+    w = dataclasses.replace(table("w", [0.0] * 4), provenance={"trial": evil, "params": {}})
+    page = winner_html(w, "strokes/w.json", "runs/x/strokes")
+    page += candidates_html([("w", result([0.0] * 4))], {"w": w}, {}, 8, 0.0)
+    assert "<script>" not in page and "&lt;script&gt;" in page
