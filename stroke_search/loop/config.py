@@ -12,7 +12,7 @@ from batter.base.reading import read_json
 from batter.world import tx90l
 from stroke_search.engine.noise import PRESETS
 from stroke_search.loop.pruning import PRUNERS
-from stroke_search.loop.study import SAMPLERS, public_url
+from stroke_search.loop.study import SAMPLERS, checked_params, public_url
 from stroke_search.loop.targets import is_target
 
 RESTS = {"home": tx90l.HOME, "ready": tx90l.READY}
@@ -131,11 +131,17 @@ class SearchConfig:
         if not isinstance(data, dict):
             raise BatterError(f"{source} is not a search config (not a JSON object)")
         known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:  # another version's, or a hand's: what it means here is unknown
+            raise BatterError(f"{source}: unknown field {unknown[0][:40]!r}")
         try:
-            kw = {k: v for k, v in data.items() if k in known}
+            kw = dict(data)
             kw["out"] = Path(kw["out"])
+            warm = kw.get("warm_start", ())
+            if not isinstance(warm, list):
+                raise TypeError("warm_start is not a list")
             kw["warm_start"] = tuple(
-                {str(k): float(v) for k, v in w.items()} for w in kw.get("warm_start", ())
+                checked_params(w, f"{source}: warm start {i + 1}") for i, w in enumerate(warm)
             )
             return cls(**kw)
         except (KeyError, TypeError, ValueError, AttributeError) as e:

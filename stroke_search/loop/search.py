@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import optuna
-from optuna.distributions import FloatDistribution, IntDistribution
 from optuna.exceptions import UpdateFinishedTrialError
 from optuna.trial import TrialState
 
@@ -34,6 +33,7 @@ from stroke_search.loop.remeasure import moved
 from stroke_search.loop.run_folder import RunFolder, RunSummary
 from stroke_search.loop.study import (
     check_rules,
+    checked_params,
     distributions,
     make_sampler,
     open_storage,
@@ -79,30 +79,7 @@ class SearchResult:
 
 def warm_start_params(table: StrokeTable) -> dict[str, float]:
     """The search parameters a table's stroke was found with, to start another search from."""
-    params = table.provenance.get("params")
-    dists = distributions()
-    if not isinstance(params, dict) or set(params) != set(dists):
-        raise BatterError(f"stroke table {table.name!r} records no search parameters to start from")
-    out = {}
-    for k, v in params.items():
-        d = dists[k]
-        assert isinstance(d, (FloatDistribution, IntDistribution))
-        whole = isinstance(d, IntDistribution)
-        ok = (
-            isinstance(v, (int, float))
-            and not isinstance(v, bool)
-            and (float(v).is_integer() if whole and isinstance(v, float) else True)
-            and (isinstance(v, int) or math.isfinite(v))
-            and d.low <= v <= d.high
-        )
-        if not ok:
-            kind = "a whole number" if whole else "a number"
-            raise BatterError(
-                f"stroke table {table.name!r}: its search parameter {k} {v!r} is not "
-                f"{kind} within {d.low:g}..{d.high:g}, so no search can start from it"
-            )
-        out[k] = float(v)
-    return out
+    return checked_params(table.provenance.get("params"), f"stroke table {table.name!r}")
 
 
 def params_of(trial: optuna.trial.FrozenTrial | optuna.Trial) -> StrokeParams:

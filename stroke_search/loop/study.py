@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import stat
@@ -13,7 +14,7 @@ from typing import Any
 import optuna
 from optuna.distributions import FloatDistribution, IntDistribution
 
-from batter.base.errors import StorageError, choose
+from batter.base.errors import BatterError, StorageError, choose
 from stroke_search.loop.candidates import FRAMES_RANGE, RANGES
 
 SAMPLERS = ("tpe", "cmaes", "random")
@@ -26,6 +27,34 @@ def distributions() -> dict[str, optuna.distributions.BaseDistribution]:
     }
     d["frames"] = IntDistribution(*FRAMES_RANGE)
     return d
+
+
+def checked_params(params: object, who: str) -> dict[str, float]:
+    """``params`` as a point of the search's space, or a BatterError naming ``who`` (a table,
+    a config) and the first parameter out of it."""
+    dists = distributions()
+    if not isinstance(params, dict) or set(params) != set(dists):
+        raise BatterError(f"{who} records no search parameters to start from")
+    out = {}
+    for k, v in params.items():
+        d = dists[k]
+        assert isinstance(d, (FloatDistribution, IntDistribution))
+        whole = isinstance(d, IntDistribution)
+        ok = (
+            isinstance(v, (int, float))
+            and not isinstance(v, bool)
+            and (float(v).is_integer() if whole and isinstance(v, float) else True)
+            and (isinstance(v, int) or math.isfinite(v))
+            and d.low <= v <= d.high
+        )
+        if not ok:
+            kind = "a whole number" if whole else "a number"
+            raise BatterError(
+                f"{who}: its search parameter {k} {v!r} is not "
+                f"{kind} within {d.low:g}..{d.high:g}, so no search can start from it"
+            )
+        out[k] = float(v)
+    return out
 
 
 def make_sampler(name: str, seed: int, trials: int) -> optuna.samplers.BaseSampler:
@@ -185,7 +214,7 @@ def check_rules(study: optuna.Study, rules: int, stamp: bool = True) -> None:
             study.set_user_attr(RULES_ATTR, rules)
         return
     if said != rules:
-        began = f"rollout rules {said}" if said is not None else "rollout rules not recorded (1)"
+        began = f"rollout rules {said!r}" if said is not None else "rollout rules not recorded (1)"
         raise StorageError(
             f"study {study.study_name!r} was measured under {began}; this version measures "
             f"under rules {rules}, so its trials would not compare with new ones: start a new "

@@ -31,8 +31,15 @@ def test_config_bounds_are_one_error_naming_the_setting():
     assert "default" in e.value.choices
 
 
+def shipped_point():
+    from batter.strokes.table import DEFAULT_DIR, load
+    from stroke_search.loop.search import warm_start_params
+
+    return warm_start_params(load(DEFAULT_DIR / "search_left.json"))
+
+
 def test_a_config_round_trips_and_names_its_conflicts():
-    a = SearchConfig("left", 0.6, 10, rollouts=8, warm_start=({"x": 1.0},))
+    a = SearchConfig("left", 0.6, 10, rollouts=8, warm_start=(shipped_point(),))
     b = SearchConfig.from_json(a.to_json(), "test")
     assert a == b and a.study_name == b.study_name
     c = SearchConfig("left", 0.6, 99, rollouts=16, noise="high")
@@ -61,3 +68,23 @@ def test_a_storage_password_is_never_written_down():
     written = SearchConfig("left", 0.6, 10, storage=given.to_json()["storage"])
     assert given.conflicts(written) == []
     assert written.conflicts(SearchConfig("left", 0.6, 10, storage="sqlite:///b.db"))
+
+
+@pytest.mark.parametrize(
+    "change, why",
+    [
+        ({"colour": "red"}, "unknown field 'colour'"),
+        ({"warm_start": [{"direction": 1e9}]}, "records no search parameters"),
+        ("far", "is not a number within"),
+        ({"warm_start": {"a": 1}}, "not a readable search config"),
+    ],
+)
+def test_a_config_read_back_is_checked_like_any_input(change, why):
+    """An unknown field, or a warm start outside the search's space, was taken as it was."""
+    data = SearchConfig("left", 0.6, 10, warm_start=(shipped_point(),)).to_json()
+    if change == "far":
+        data["warm_start"][0]["direction"] = 1e9
+    else:
+        data.update(change)
+    with pytest.raises(BatterError, match=why):
+        SearchConfig.from_json(data, "config.json")
