@@ -104,7 +104,7 @@ def run(prog: str, body: Callable[[], int]) -> int:
         _SAID.clear()
     _DEPTH.append(prog)
     unraisable = sys.unraisablehook
-    sys.unraisablehook = _stop_or_report
+    sys.unraisablehook = _stop_or(unraisable)
     stops: tuple[Any, Any] | None = None
     try:
         code = body()
@@ -222,13 +222,18 @@ def _on_interrupt(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
-def _stop_or_report(info: Any) -> None:
+def _stop_or(hook: Callable[[Any], object]) -> Callable[[Any], None]:
     """Python's hook for an exception it cannot raise (in a weakref callback, a finalizer): a
-    stop that lands there is remembered, not printed as 'Exception ignored'."""
-    if isinstance(info.exc_value, KeyboardInterrupt):
-        _STOPPED.set()
-    else:
-        sys.__unraisablehook__(info)
+    stop that lands there is remembered, not printed as 'Exception ignored'; anything else goes
+    to ``hook``, the one before."""
+
+    def stop_or_report(info: Any) -> None:
+        if isinstance(info.exc_value, KeyboardInterrupt):
+            _STOPPED.set()
+        else:
+            hook(info)
+
+    return stop_or_report
 
 
 def _remember_interrupts() -> Any:
