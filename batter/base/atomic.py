@@ -389,3 +389,79 @@ def _check_dir(d: Path, refuse: Callable[[str], NoReturn]) -> None:
         refuse(f"cannot create files in {d}: {e.strerror or e}")
     os.close(fd)
     os.unlink(name)
+
+
+STAGE_PREFIX = ".staging."
+"""Start of a staging folder's name (``staged_folder``), followed by the writer's pid."""
+_STAGE = re.compile(rf"{re.escape(STAGE_PREFIX)}(\d+)-[a-z0-9_]{{8}}")
+
+
+@contextmanager
+def staged_folder(out: Path | str) -> Iterator[Path]:
+    """A hidden folder inside ``out`` to write a command's outputs into; when the block ends
+    without an error each is moved into ``out`` (a page ``index.html`` last, so that it never
+    links files not yet there), and otherwise none is. Each is renamed into place, so a failure
+    while writing (a full disk, a stop) leaves ``out`` as it was; a file moved onto a link or a
+    special file is written through it, and a replaced file keeps its mode, as for any single
+    output. Staging folders that killed writers left are removed as their temporaries are."""
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        _clean_stages(out)
+        stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=out))
+    except OSError as e:
+        raise OutputError(f"cannot write {out}: {_reason(e, out)}") from None
+    try:
+        yield stage
+        names = sorted(os.listdir(stage), key=lambda n: (n == "index.html", n))
+        for name in names:
+            _put(stage / name, out / name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _put(src: Path, dest: Path) -> None:
+    """Move the staged ``src`` onto ``dest``."""
+    try:
+        if src.is_dir():
+            if dest.is_symlink() or (dest.exists() and not dest.is_dir()):
+                raise OutputError(f"cannot write {dest}: it is not a folder")
+            if dest.exists():
+                # Swapped, not merged: what the old folder held that the new does not is gone.
+                old = Path(
+                    tempfile.mkdtemp(prefix=f".{dest.name[:NAME_CHARS]}.old.", dir=dest.parent)
+                )
+                os.rename(dest, old / dest.name)
+                os.rename(src, dest)
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.rename(src, dest)
+            return
+        st = os.lstat(dest) if os.path.lexists(dest) else None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            if stat.S_ISDIR(st.st_mode):
+                raise OutputError(f"cannot write {dest}: it is a directory")
+            with opened(dest, "wb") as f:  # through a link, into a device: as any output
+                f.write(src.read_bytes())
+            return
+        if st is not None:
+            os.chmod(src, stat.S_IMODE(st.st_mode))
+        os.replace(src, dest)
+    except OSError as e:
+        raise OutputError(f"cannot write {dest}: {_reason(e, dest, src)}") from None
+
+
+def _clean_stages(out: Path) -> None:
+    now = time.time()
+    for entry in os.scandir(out):
+        m = _STAGE.fullmatch(entry.name)
+        if m is None or not entry.is_dir(follow_symlinks=False):
+            continue
+        try:
+            idle = now - entry.stat(follow_symlinks=False).st_mtime
+        except OSError:
+            continue
+        pid = int(m.group(1))
+        dead = pid != os.getpid() and not _alive(pid)
+        if (dead and idle > STALE_AFTER) or idle > ABANDONED_AFTER:
+            shutil.rmtree(entry.path, ignore_errors=True)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from batter.base.atomic import VIDEO_WRITERS, check_apart, check_output
+from batter.base.atomic import VIDEO_WRITERS, check_apart, check_output, staged_folder
 from batter.base.cli import ArgumentParser, finite_float, pixel_pair, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.play.evaluate import (
@@ -332,8 +332,9 @@ def play(argv: list[str] | None = None) -> int:
     if recorder is not None and a.report is not None:
         from batter.play.play_report import build_play_report
 
-        recorder.save(a.report, result)
-        page = build_play_report(a.report)
+        with staged_folder(a.report) as stage:  # all of the report, or none of it
+            recorder.save(stage, result)
+            page = a.report / build_play_report(stage).name
         if not a.quiet:
             print(f"wrote {page}")
     if video is not None and a.video is not None:
@@ -418,7 +419,8 @@ def play_seeds(a: argparse.Namespace, spec: GameSpec, notes: tuple[str, ...]) ->
     if a.report is not None:
         from batter.play.games_report import build_games_report
 
-        page = build_games_report(a.report, spec, rows)
+        with staged_folder(a.report) as stage:
+            page = a.report / build_games_report(stage, spec, rows).name
         if not a.quiet:
             print(f"wrote {page}")
     return 0

@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from batter.base.atomic import check_apart, check_output
+from batter.base.atomic import check_apart, check_output, staged_folder
 from batter.base.cli import ArgumentParser, add_seed, bounded_int, finite_float, run
 from batter.base.errors import BatterError
 from batter.base.reading import read_text
@@ -209,18 +209,20 @@ def fit(argv: list[str]) -> int:
         "seed": a.seed,
     }
     physics = out / "physics.json"
-    write_physics(physics, physics_json(c, list(r.errors), summary, info))
-    page = build_report(
-        out / "report",
-        c,
-        shots,
-        set(held),
-        r.before,
-        r.after,
-        list(r.errors),
-        summary,
-        f"Calibration: {a.observations.name}",
-    )
+    with staged_folder(out) as stage:  # the physics file and its report, or neither
+        write_physics(stage / physics.name, physics_json(c, list(r.errors), summary, info))
+        built = build_report(
+            stage / "report",
+            c,
+            shots,
+            set(held),
+            r.before,
+            r.after,
+            list(r.errors),
+            summary,
+            f"Calibration: {a.observations.name}",
+        )
+    page = out / "report" / built.name
     for p in c.parameters:
         state = "" if p.determined else "  (undetermined: kept at ours)"
         unit = PARAMETERS[p.name].unit_shown

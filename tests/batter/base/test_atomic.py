@@ -460,3 +460,54 @@ def test_a_loop_of_links_as_an_output_or_an_input_is_one_line(tmp_path):
         atomic.check_apart(tmp_path / "a", "--out", {"--strokes": tmp_path / "s"})
     with pytest.raises(BatterError, match=r"cannot use --warm-start .*a loop of symbolic links"):
         atomic.check_apart(tmp_path / "o", "--out", {"--warm-start": tmp_path / "b"})
+
+
+def test_a_staged_folder_is_all_or_none(tmp_path):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "old.png").write_text("old")
+    (out / "index.html").write_text("old page")
+    os.chmod(out / "index.html", 0o640)
+    with atomic.staged_folder(out) as stage:
+        atomic.write_text(stage / "index.html", "new page")
+        atomic.write_text(stage / "sub" / "a.json", "{}")
+        assert not (out / "sub").exists()  # nothing in place before the block ends
+    assert (out / "index.html").read_text() == "new page"
+    assert stat.S_IMODE((out / "index.html").stat().st_mode) == 0o640  # a replaced file's mode
+    assert (out / "sub" / "a.json").read_text() == "{}"
+    assert (out / "old.png").read_text() == "old"  # what it does not write stays
+    assert sorted(p.name for p in out.iterdir()) == ["index.html", "old.png", "sub"]
+    with pytest.raises(RuntimeError), atomic.staged_folder(out) as stage:
+        atomic.write_text(stage / "index.html", "half")
+        atomic.write_text(stage / "sub" / "b.json", "{}")
+        raise RuntimeError("disk full")
+    assert (out / "index.html").read_text() == "new page"
+    assert sorted(p.name for p in (out / "sub").iterdir()) == ["a.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["index.html", "old.png", "sub"]
+
+
+def test_a_staged_folder_swaps_a_folder_whole_and_writes_through_links(tmp_path):
+    out = tmp_path / "cal"
+    (out / "report").mkdir(parents=True)
+    (out / "report" / "stale.png").write_text("x")
+    target = tmp_path / "elsewhere.json"
+    (out / "physics.json").symlink_to(target)
+    with atomic.staged_folder(out) as stage:
+        atomic.write_text(stage / "physics.json", "{}")
+        atomic.write_text(stage / "report" / "index.html", "page")
+    assert sorted(p.name for p in (out / "report").iterdir()) == ["index.html"]
+    assert (out / "physics.json").is_symlink() and target.read_text() == "{}"
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_staging_folder_a_killed_writer_left_is_removed(tmp_path):
+    p = subprocess.Popen(["true"])  # its pid is gone once it has been waited for
+    p.wait()
+    litter = tmp_path / f"{atomic.STAGE_PREFIX}{p.pid}-abcdefgh"
+    litter.mkdir()
+    (litter / "index.html").write_text("half")
+    old = time.time() - 2 * atomic.STALE_AFTER
+    os.utime(litter, (old, old))
+    with atomic.staged_folder(tmp_path):
+        pass
+    assert not litter.exists()
