@@ -24,6 +24,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import stat
 import tempfile
 import threading
@@ -309,6 +310,9 @@ def check_output(
                 inner = _stat(target / name)
             except OSError as e:
                 refuse(_reason(e))
+            if not is_dir and (target / name).is_symlink():
+                # Written through the link: its target must take the file, not only the folder.
+                check_output(target / name, what)
             if inner is None:
                 continue
             if is_dir and not stat.S_ISDIR(inner.st_mode):
@@ -405,37 +409,62 @@ def staged_folder(out: Path | str) -> Iterator[Path]:
     special file is written through it, and a replaced file keeps its mode, as for any single
     output. Staging folders that killed writers left are removed as their temporaries are."""
     out = Path(out)
+    made = not os.path.lexists(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
         _clean_stages(out)
         stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=out))
     except OSError as e:
         raise OutputError(f"cannot write {out}: {_reason(e, out)}") from None
+    done = False
     try:
         yield stage
         names = sorted(os.listdir(stage), key=lambda n: (n == "index.html", n))
-        for name in names:
-            _put(stage / name, out / name)
+        with _stops_held():  # the renames take microseconds: a stop waits for them
+            for name in names:
+                _put(stage / name, out / name)
+        done = True
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+        if made and not done:
+            with suppress(OSError):  # a folder this run made for nothing; left if not empty
+                out.rmdir()
+
+
+@contextmanager
+def _stops_held() -> Iterator[None]:
+    """Ctrl-C and SIGTERM held (in the main thread, where Python runs their handlers)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    if threading.current_thread() is not threading.main_thread() or not hasattr(
+        signal, "pthread_sigmask"
+    ):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _put(src: Path, dest: Path) -> None:
     """Move the staged ``src`` onto ``dest``."""
     try:
         if src.is_dir():
-            if dest.is_symlink() or (dest.exists() and not dest.is_dir()):
+            if dest.exists() and not dest.is_dir():
                 raise OutputError(f"cannot write {dest}: it is not a folder")
-            if dest.exists():
+            real = Path(os.path.realpath(dest))  # a link to a folder: the folder it names
+            if real.exists():
                 # Swapped, not merged: what the old folder held that the new does not is gone.
+                # Its name carries the pid, so that litter of a killed writer is found.
                 old = Path(
-                    tempfile.mkdtemp(prefix=f".{dest.name[:NAME_CHARS]}.old.", dir=dest.parent)
+                    tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=real.parent)
                 )
-                os.rename(dest, old / dest.name)
-                os.rename(src, dest)
+                os.rename(real, old / real.name)
+                os.rename(src, real)
                 shutil.rmtree(old, ignore_errors=True)
             else:
-                os.rename(src, dest)
+                os.rename(src, real)
             return
         st = os.lstat(dest) if os.path.lexists(dest) else None
         if st is not None and not stat.S_ISREG(st.st_mode):

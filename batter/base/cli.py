@@ -27,8 +27,13 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse, but a bad argument is one line on stderr (no usage block) and exit code 2."""
 
     def error(self, message: str) -> NoReturn:
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        print(f"{self.prog}: error: {one_line(message)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
+
+    def _print_message(self, message: str, file: Any = None) -> None:
+        # argparse drops an OSError here: --help into a closed stdout would exit 0 silently.
+        if message:
+            (file or sys.stderr).write(message)
 
 
 def non_negative_int(text: str) -> int:
@@ -294,14 +299,23 @@ def launch(prog: str, module: str) -> int:
             # inside the first one's handling. Take them here, and stop once.
             caught = False
             while signal.sigpending() & held:
-                signal.sigtimedwait(held, 0)
-                caught = True
+                info = signal.sigtimedwait(held, 0)
+                # One the parent ignores (a script's background job ignores Ctrl-C) stays so.
+                if info is not None and signal.getsignal(info.si_signo) is not signal.SIG_IGN:
+                    caught = True
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
         if caught:
             raise KeyboardInterrupt
         return int(program.main())
 
-    return run(prog, body)
+    try:
+        return run(prog, body)
+    finally:
+        # The command has ended, its line said: a stop now, while the interpreter shuts down,
+        # would kill it by the signal (exit 143, no line) or say nothing. It is too late to
+        # stop anything, so it is held until the process is gone.
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_BLOCK, early.HELD)
 
 
 def _import(module: str) -> Any:

@@ -16,9 +16,12 @@ from pathlib import Path
 
 def _writable(folder: Path) -> bool:
     """Whether ``folder`` can be written, or made where it does not exist yet."""
-    for p in (folder, *folder.parents):
-        if p.exists():
-            return p.is_dir() and os.access(p, os.W_OK | os.X_OK)
+    try:
+        for p in (folder, *folder.parents):
+            if p.exists():
+                return p.is_dir() and os.access(p, os.W_OK | os.X_OK)
+    except OSError:  # a home that may not even be looked into (another user's)
+        return False
     return False
 
 
@@ -26,8 +29,11 @@ def ensure_writable() -> None:
     """Point ``MPLCONFIGDIR`` at a temporary folder if matplotlib's own is not writable."""
     if "MPLCONFIGDIR" in os.environ:
         return
-    base = os.environ.get("XDG_CONFIG_HOME") or str(Path("~/.config").expanduser())
-    if _writable(Path(base) / "matplotlib"):
+    try:
+        base = os.environ.get("XDG_CONFIG_HOME") or str(Path("~/.config").expanduser())
+    except RuntimeError:  # no home directory at all
+        base = ""
+    if base and _writable(Path(base) / "matplotlib"):
         return
     try:
         tmp = tempfile.mkdtemp(prefix="matplotlib-")

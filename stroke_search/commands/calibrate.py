@@ -173,7 +173,7 @@ def fit(argv: list[str]) -> int:
     names = parse_params(a.params)
     jitter = _jitter(a.jitter)
     out: Path = a.out or Path("runs") / f"calibrate-{a.observations.stem}"
-    check_output(out, "--out", directory=True)
+    check_output(out, "--out", directory=True, inside={"physics.json": False, "report": True})
     check_apart(out, "--out", {"--strokes": a.strokes})
     # Read once, before the fit: the bytes hashed are the bytes fitted (UTF-8 round-trips).
     observed = read_text(a.observations, "observations")

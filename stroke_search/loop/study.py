@@ -186,7 +186,9 @@ def open_storage(
     parsed = _parsed(url)
     secret = parsed.password if parsed is not None else None
     if secret:
-        first = first.replace(secret, "***")
+        # Only where a password stands (a short one would mask every letter it matches).
+        for where in (f":{secret}@", f"password={secret}", f"'{secret}'", f'"{secret}"'):
+            first = first.replace(where, where.replace(secret, "***"))
     raise StorageError(f"cannot open storage {shown}: {first}")
 
 

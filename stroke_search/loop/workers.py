@@ -127,8 +127,10 @@ def reclaim_stale(study: optuna.Study) -> int:
 
 
 def used(study: optuna.Study) -> int:
-    """Trials that count against the budget or soon may: finished ones and those in flight."""
-    return len(study.get_trials(deepcopy=False, states=COUNTED + IN_FLIGHT))
+    """Trials that count against the budget or soon may: finished ones and those running. An
+    enqueued trial (a warm start) is not one more: the next ask takes it, so counted here it
+    left a budget of one trial no room to ask for it, and the search waited forever."""
+    return len(study.get_trials(deepcopy=False, states=(*COUNTED, TrialState.RUNNING)))
 
 
 def counted(study: optuna.Study) -> int:

@@ -511,3 +511,25 @@ def test_a_staging_folder_a_killed_writer_left_is_removed(tmp_path):
     with atomic.staged_folder(tmp_path):
         pass
     assert not litter.exists()
+
+
+def test_a_staged_folder_it_made_is_gone_when_its_work_fails(tmp_path):
+    out = tmp_path / "new"
+    with pytest.raises(RuntimeError), atomic.staged_folder(out) as stage:
+        atomic.write_text(stage / "index.html", "half")
+        raise RuntimeError("disk full")
+    assert not out.exists()
+
+
+def test_a_linked_output_inside_a_folder_is_checked_where_it_points(tmp_path):
+    """A report's index.html linked into a folder that cannot take it was found only after
+    the game, with the report's other files already replaced."""
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "index.html").symlink_to(tmp_path / "missing" / "index.html")
+    with pytest.raises(BatterError, match=r"index\.html"):
+        check_output(out, "--report", directory=True, inside={"index.html": False})
+    (tmp_path / "r2").mkdir()
+    (tmp_path / "r2" / "report").write_text("a file where the report's folder goes")
+    with pytest.raises(BatterError, match="is not a directory"):
+        check_output(tmp_path / "r2", "--out", directory=True, inside={"report": True})

@@ -229,12 +229,14 @@ def test_the_entry_modules_hold_the_stops_from_their_first_line():
     assert r.stdout.split() == ["1", "True"]
     code = (
         "import signal, sys; from stroke_search import entry; from batter.base import cli; "
-        "cli._import = lambda m: type('P', (), {'main': staticmethod(lambda: 0)}); "
-        "cli.launch('x', 'y'); held = signal.pthread_sigmask(signal.SIG_BLOCK, []); "
-        "print(int(signal.SIGINT in held or signal.SIGTERM in held))"
+        "mask = lambda: signal.pthread_sigmask(signal.SIG_BLOCK, []); "
+        "main = lambda: print(int(signal.SIGINT in mask() or signal.SIGTERM in mask())) or 0; "
+        "cli._import = lambda m: type('P', (), {'main': staticmethod(main)}); "
+        "cli.launch('x', 'y'); print(int(signal.SIGINT in mask() and signal.SIGTERM in mask()))"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert r.stdout.split() == ["0"]
+    # Let through while the program runs; held again once it has ended and said so.
+    assert r.stdout.split() == ["0", "1"]
 
 
 def test_head_reads_one_line_and_the_game_stops_without_a_traceback():
@@ -337,3 +339,50 @@ def test_an_unforeseen_file_error_names_its_path(tmp_path, capsys):
     assert run("p", body) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "File name too long" in err and "cannot write" not in err
+
+
+def test_an_argument_error_is_one_line_too(capsys):
+    from batter.play.cli import main
+
+    with pytest.raises(SystemExit, match="2"):
+        main(["--bogus\nx"])
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--bogus\\nx" in err
+    with pytest.raises(SystemExit, match="2"):
+        main(["--" + "x" * 5000])
+    assert len(capsys.readouterr().err) < 300
+
+
+def test_help_into_a_closed_stdout_is_an_error():
+    r = subprocess.run(
+        [*PLAY, "--help"],
+        stdout=None,
+        stderr=subprocess.PIPE,
+        text=True,
+        close_fds=True,
+        preexec_fn=lambda: os.close(1),
+    )
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "stdout is closed" in r.stderr
+
+
+def test_a_stop_the_parent_ignores_stays_ignored_while_the_program_loads():
+    """A script's background job ignores Ctrl-C; held from the first line, the ignored signal
+    was still taken as a stop once the modules had loaded."""
+
+    def ignore() -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    p = subprocess.Popen(
+        [*PLAY, "--level", "easy", "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=ignore,
+    )
+    time.sleep(0.2)  # while the modules load
+    p.send_signal(signal.SIGTERM)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=300)
+    assert p.returncode == 0 and "interrupted" not in err, err
+    assert "score" in out

@@ -39,3 +39,22 @@ def test_matplotlib_says_nothing_of_it(tmp_path):
         [sys.executable, "-c", "import matplotlib.pyplot"], env=env, capture_output=True, text=True
     )
     assert "temporary" in bare.stderr  # what the first run was spared
+
+
+def test_a_home_that_may_not_be_looked_into_gets_a_temporary_one(tmp_path, monkeypatch):
+    """Another user's HOME: looking into it raised PermissionError before any command ran."""
+    from pathlib import Path
+
+    home = tmp_path / "root"
+    monkeypatch.delenv("MPLCONFIGDIR", raising=False)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(home / ".config"))
+    real = Path.exists
+
+    def exists(self, *args, **kwargs):
+        if home in (self, *self.parents):
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "exists", exists)
+    plot_cache.ensure_writable()
+    assert os.path.isdir(os.environ["MPLCONFIGDIR"])

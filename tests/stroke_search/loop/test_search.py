@@ -509,3 +509,21 @@ def test_a_trial_another_worker_told_first_is_dropped(tmp_path, monkeypatch):
     assert taken.state == optuna.trial.TrialState.FAIL  # the other worker's word stands
     assert "terms" not in taken.user_attrs
     assert result.winner is not None
+
+
+def test_a_budget_of_one_trial_runs_the_warm_start_and_ends(tmp_path):
+    """The enqueued warm start was counted as in flight, so a budget of one left no room to ask
+    for it, and the search waited forever."""
+    out = tmp_path / "one"
+    r = subprocess.run(
+        [
+            *(sys.executable, "-m", "stroke_search", "--target", "left", "--trials", "1"),
+            *("--rollouts", "2", "--out", str(out), "--quiet"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trials"] == 1 and summary["complete"] + summary["pruned"] == 1

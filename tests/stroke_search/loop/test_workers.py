@@ -149,3 +149,18 @@ def test_a_postgresql_server_that_never_answers_is_given_up(tmp_path, monkeypatc
         url = f"postgresql://u@127.0.0.1:{s.getsockname()[1]}/x"
         with pytest.raises(StorageError, match=r"cannot open storage .*timeout"):
             open_storage(url, tmp_path)
+
+
+def test_a_short_password_is_masked_where_it_stands_only(tmp_path, monkeypatch):
+    import socket
+
+    from stroke_search.loop import study
+
+    monkeypatch.setattr(study, "CONNECT_TIMEOUT", 1)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        url = f"postgresql://u:p@127.0.0.1:{s.getsockname()[1]}/x"
+        with pytest.raises(StorageError) as e:
+            open_storage(url, tmp_path)
+    assert "psycopg" in str(e.value) and "***" not in str(e.value).split("psycopg")[1][:5]
