@@ -12,16 +12,16 @@ from batter.base.cli import launch  # noqa: E402
 
 
 def search() -> int:
-    return launch("batter-search", "stroke_search.commands.search")
+    return early.hold_to_the_end(launch("batter-search", "stroke_search.commands.search"))
 
 
 def report() -> int:
-    return launch("batter-report", "stroke_search.commands.report")
+    return early.hold_to_the_end(launch("batter-report", "stroke_search.commands.report"))
 
 
 def remeasure() -> int:
-    return launch("batter-remeasure", "stroke_search.commands.remeasure")
+    return early.hold_to_the_end(launch("batter-remeasure", "stroke_search.commands.remeasure"))
 
 
 def calibrate() -> int:
-    return launch("batter-calibrate", "stroke_search.commands.calibrate")
+    return early.hold_to_the_end(launch("batter-calibrate", "stroke_search.commands.calibrate"))

@@ -308,14 +308,7 @@ def launch(prog: str, module: str) -> int:
             raise KeyboardInterrupt
         return int(program.main())
 
-    try:
-        return run(prog, body)
-    finally:
-        # The command has ended, its line said: a stop now, while the interpreter shuts down,
-        # would kill it by the signal (exit 143, no line) or say nothing. It is too late to
-        # stop anything, so it is held until the process is gone.
-        if hasattr(signal, "pthread_sigmask"):
-            signal.pthread_sigmask(signal.SIG_BLOCK, early.HELD)
+    return run(prog, body)
 
 
 def _import(module: str) -> Any:

@@ -20,3 +20,13 @@ def hold() -> None:
     global before
     if before is None and hasattr(signal, "pthread_sigmask"):
         before = {int(s) for s in signal.pthread_sigmask(signal.SIG_BLOCK, HELD)}
+
+
+def hold_to_the_end(code: int) -> int:
+    """``code``, with Ctrl-C and SIGTERM held from now on: an installed command has ended and
+    said so, and a stop while the interpreter shuts down could only kill it by the signal
+    (exit 143, no line) or pass unsaid. The entry functions call it; a caller in the same
+    process (a test) keeps its signals."""
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+    return code

@@ -12,4 +12,4 @@ from batter.base.cli import launch  # noqa: E402
 
 
 def main() -> int:
-    return launch("batter-play", "batter.play.cli")
+    return early.hold_to_the_end(launch("batter-play", "batter.play.cli"))

@@ -232,11 +232,13 @@ def test_the_entry_modules_hold_the_stops_from_their_first_line():
         "mask = lambda: signal.pthread_sigmask(signal.SIG_BLOCK, []); "
         "main = lambda: print(int(signal.SIGINT in mask() or signal.SIGTERM in mask())) or 0; "
         "cli._import = lambda m: type('P', (), {'main': staticmethod(main)}); "
-        "cli.launch('x', 'y'); print(int(signal.SIGINT in mask() and signal.SIGTERM in mask()))"
+        "cli.launch('x', 'y'); print(int(signal.SIGINT in mask() or signal.SIGTERM in mask())); "
+        "entry.early.hold_to_the_end(0); print(int(signal.SIGINT in mask() and signal.SIGTERM in mask()))"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    # Let through while the program runs; held again once it has ended and said so.
-    assert r.stdout.split() == ["0", "1"]
+    # Let through while the program runs, and after launch (a caller in the same process);
+    # held again by the entry function once the command has ended and said so.
+    assert r.stdout.split() == ["0", "0", "1"]
 
 
 def test_head_reads_one_line_and_the_game_stops_without_a_traceback():

@@ -10,7 +10,8 @@ from batter.base import plot_cache
 def test_an_unwritable_config_folder_gets_a_temporary_one(tmp_path, monkeypatch):
     blocked = tmp_path / "a_file"
     blocked.write_text("")
-    monkeypatch.delenv("MPLCONFIGDIR", raising=False)
+    monkeypatch.setenv("MPLCONFIGDIR", "")  # recorded, so that the end of the test restores it
+    monkeypatch.delenv("MPLCONFIGDIR")
     monkeypatch.setenv("XDG_CONFIG_HOME", str(blocked))
     plot_cache.ensure_writable()
     made = os.environ["MPLCONFIGDIR"]
@@ -18,7 +19,8 @@ def test_an_unwritable_config_folder_gets_a_temporary_one(tmp_path, monkeypatch)
 
 
 def test_a_writable_config_folder_is_left_alone(tmp_path, monkeypatch):
-    monkeypatch.delenv("MPLCONFIGDIR", raising=False)
+    monkeypatch.setenv("MPLCONFIGDIR", "")  # recorded, so that the end of the test restores it
+    monkeypatch.delenv("MPLCONFIGDIR")
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "not_yet"))
     plot_cache.ensure_writable()
     assert "MPLCONFIGDIR" not in os.environ
@@ -46,7 +48,8 @@ def test_a_home_that_may_not_be_looked_into_gets_a_temporary_one(tmp_path, monke
     from pathlib import Path
 
     home = tmp_path / "root"
-    monkeypatch.delenv("MPLCONFIGDIR", raising=False)
+    monkeypatch.setenv("MPLCONFIGDIR", "")  # recorded, so that the end of the test restores it
+    monkeypatch.delenv("MPLCONFIGDIR")
     monkeypatch.setenv("XDG_CONFIG_HOME", str(home / ".config"))
     real = Path.exists
 
