@@ -453,18 +453,13 @@ def _put(src: Path, dest: Path) -> None:
         if src.is_dir():
             if dest.exists() and not dest.is_dir():
                 raise OutputError(f"cannot write {dest}: it is not a folder")
-            real = Path(os.path.realpath(dest))  # a link to a folder: the folder it names
-            if real.exists():
-                # Swapped, not merged: what the old folder held that the new does not is gone.
-                # Its name carries the pid, so that litter of a killed writer is found.
-                old = Path(
-                    tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=real.parent)
-                )
-                os.rename(real, old / real.name)
-                os.rename(src, real)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.rename(src, real)
+            if not os.path.lexists(dest):
+                os.rename(src, dest)
+                return
+            # An existing folder (or a link to one) is written into, file by file, never
+            # replaced: what else it holds is someone's, as it is for any single output.
+            for name in sorted(os.listdir(src)):
+                _put(src / name, dest / name)
             return
         st = os.lstat(dest) if os.path.lexists(dest) else None
         if st is not None and not stat.S_ISREG(st.st_mode):

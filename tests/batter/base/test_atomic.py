@@ -486,17 +486,26 @@ def test_a_staged_folder_is_all_or_none(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["index.html", "old.png", "sub"]
 
 
-def test_a_staged_folder_swaps_a_folder_whole_and_writes_through_links(tmp_path):
+def test_a_staged_folder_writes_into_folders_and_through_links(tmp_path):
+    """A folder in place, or a link to one, is written into, never replaced: a link to
+    someone's folder must not cost them its other files."""
     out = tmp_path / "cal"
     (out / "report").mkdir(parents=True)
-    (out / "report" / "stale.png").write_text("x")
+    (out / "report" / "theirs.png").write_text("x")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "keep.txt").write_text("mine")
+    (out / "linked").symlink_to(elsewhere)
     target = tmp_path / "elsewhere.json"
     (out / "physics.json").symlink_to(target)
     with atomic.staged_folder(out) as stage:
         atomic.write_text(stage / "physics.json", "{}")
         atomic.write_text(stage / "report" / "index.html", "page")
-    assert sorted(p.name for p in (out / "report").iterdir()) == ["index.html"]
-    assert (out / "physics.json").is_symlink() and target.read_text() == "{}"
+        atomic.write_text(stage / "linked" / "index.html", "page")
+    assert sorted(p.name for p in (out / "report").iterdir()) == ["index.html", "theirs.png"]
+    assert sorted(p.name for p in elsewhere.iterdir()) == ["index.html", "keep.txt"]
+    assert (out / "linked").is_symlink() and (out / "physics.json").is_symlink()
+    assert target.read_text() == "{}"
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
 
 
