@@ -34,6 +34,7 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any, NoReturn
 
+from batter.base import early
 from batter.base.errors import OutputError
 
 STALE_AFTER = 60.0
@@ -433,14 +434,14 @@ def staged_folder(out: Path | str) -> Iterator[Path]:
 
 @contextmanager
 def _stops_held() -> Iterator[None]:
-    """Ctrl-C and SIGTERM held (in the main thread, where Python runs their handlers)."""
-    held = {signal.SIGINT, signal.SIGTERM}
+    """The stops of ``early.HELD`` held (in the main thread, where Python runs their
+    handlers)."""
     if threading.current_thread() is not threading.main_thread() or not hasattr(
         signal, "pthread_sigmask"
     ):
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, early.HELD)
     try:
         yield
     finally:

@@ -46,6 +46,5 @@ def shot_threshold(caution: float, calm: float, urgent: float) -> float:
     """The least clearance worth a shot (m): ``calm`` (m) at full caution, ``urgent`` (m) at
     none, linearly in between. A ball never shot is lost for sure, so with one cycle or less
     left per ball a shot whose mean path grazes a goalie still beats waiting for a hole."""
-    if calm == urgent:  # exactly, not to a rounding of the blend
-        return calm
-    return calm * caution + urgent * (1.0 - caution)
+    # Written from ``urgent`` so that equal thresholds give exactly that one at any caution.
+    return urgent + (calm - urgent) * caution

@@ -1,8 +1,10 @@
 """Dead workers and damaged journals: what a resume meets after a crash."""
 
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import optuna
 import pytest
@@ -136,8 +138,9 @@ def test_a_journal_that_is_not_a_regular_file_is_refused_at_once(tmp_path, kind)
         open_storage(None, tmp_path)
 
 
-def test_a_postgresql_server_that_never_answers_is_given_up(tmp_path, monkeypatch):
-    """A listening socket that never speaks: the connection times out in one line."""
+def never_answering(monkeypatch, user):
+    """The error of opening a PostgreSQL storage at ``user``@ a listening socket that never
+    speaks, given up after 1 s."""
     import socket
 
     from stroke_search.loop import study
@@ -146,21 +149,16 @@ def test_a_postgresql_server_that_never_answers_is_given_up(tmp_path, monkeypatc
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         s.listen()
-        url = f"postgresql://u@127.0.0.1:{s.getsockname()[1]}/x"
-        with pytest.raises(StorageError, match=r"cannot open storage .*timeout"):
-            open_storage(url, tmp_path)
-
-
-def test_a_short_password_is_masked_where_it_stands_only(tmp_path, monkeypatch):
-    import socket
-
-    from stroke_search.loop import study
-
-    monkeypatch.setattr(study, "CONNECT_TIMEOUT", 1)
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        s.listen()
-        url = f"postgresql://u:p@127.0.0.1:{s.getsockname()[1]}/x"
         with pytest.raises(StorageError) as e:
-            open_storage(url, tmp_path)
-    assert "psycopg" in str(e.value) and "***" not in str(e.value).split("psycopg")[1][:5]
+            open_storage(f"postgresql://{user}@127.0.0.1:{s.getsockname()[1]}/x", Path("."))
+    return str(e.value)
+
+
+def test_a_postgresql_server_that_never_answers_is_given_up(monkeypatch):
+    """A listening socket that never speaks: the connection times out in one line."""
+    assert re.search(r"cannot open storage .*timeout", never_answering(monkeypatch, "u"))
+
+
+def test_a_short_password_is_masked_where_it_stands_only(monkeypatch):
+    error = never_answering(monkeypatch, "u:p")
+    assert "psycopg" in error and "***" not in error.split("psycopg")[1][:5]
