@@ -252,6 +252,45 @@ def test_batter_report_rebuilds_both(search_run, play_run, capsys):
     assert report_main([str(play_run / "nothing")]) == 2
 
 
+def _disk_full(*args, **kwargs):
+    raise OSError(28, "No space left on device", "figure.png")
+
+
+def test_a_search_that_fails_writing_its_outputs_leaves_none_of_them(
+    tmp_path, monkeypatch, capsys
+):
+    out = tmp_path / "run"
+    argv = ["--target", "left", "--trials", "3", "--rollouts", "2", "--batch", "3"]
+    argv += ["--out", str(out), "--quiet"]
+    # The report is the last output written: the tables, summary and artifacts before it
+    # are already staged when the disk fills up.
+    monkeypatch.setattr("stroke_search.commands.search.build_search_report", _disk_full)
+    assert search_main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0]
+    assert sorted(p.name for p in out.iterdir()) == ["config.json", "study.journal"]
+    monkeypatch.undo()
+    # The study kept its trials; resumed, the run writes every output.
+    assert search_main([*argv[:-3], "--out", str(out), "--resume", "--quiet"]) == 0
+    run = RunFolder(out)
+    for p in (run.summary, run.strokes / "search_left.json", run.report / "index.html"):
+        assert p.is_file(), p
+    assert not [p for p in out.rglob(".staging.*")]
+
+
+def test_a_report_rebuild_that_fails_leaves_the_old_report(search_run, tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    shutil.copytree(search_run, run)
+    # An old report that the rebuild's figures would replace (history.png is drawn before the
+    # parameters' figure fails).
+    for p in (run / "report").iterdir():
+        p.write_bytes(b"the report before")
+    before = {p.name: p.read_bytes() for p in (run / "report").iterdir()}
+    monkeypatch.setattr("stroke_search.reports.search_report.draw_parallel", _disk_full)
+    assert report_main([str(run)]) == 2
+    assert {p.name: p.read_bytes() for p in (run / "report").iterdir()} == before
+
+
 @pytest.mark.slow
 @needs_chromium
 def test_reports_in_a_real_browser(search_run, play_run, shipped_report):

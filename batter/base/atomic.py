@@ -420,9 +420,8 @@ def staged_folder(out: Path | str) -> Iterator[Path]:
     done = False
     try:
         yield stage
-        names = sorted(os.listdir(stage), key=lambda n: (n == "index.html", n))
         with _stops_held():  # the renames take microseconds: a stop waits for them
-            for name in names:
+            for name in _page_last(stage):
                 _put(stage / name, out / name)
         done = True
     finally:
@@ -459,7 +458,7 @@ def _put(src: Path, dest: Path) -> None:
                 return
             # An existing folder (or a link to one) is written into, file by file, never
             # replaced: what else it holds is someone's, as it is for any single output.
-            for name in sorted(os.listdir(src)):
+            for name in _page_last(src):
                 _put(src / name, dest / name)
             return
         st = os.lstat(dest) if os.path.lexists(dest) else None
@@ -474,6 +473,12 @@ def _put(src: Path, dest: Path) -> None:
         os.replace(src, dest)
     except OSError as e:
         raise OutputError(f"cannot write {dest}: {_reason(e, dest, src)}") from None
+
+
+def _page_last(folder: Path) -> list[str]:
+    """A folder's entries in the order they are moved: a page ``index.html`` after the files
+    it links, its subfolders' pages after theirs."""
+    return sorted(os.listdir(folder), key=lambda n: (n == "index.html", n))
 
 
 def _clean_stages(out: Path) -> None:

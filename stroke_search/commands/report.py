@@ -14,7 +14,7 @@ import zipfile
 from importlib import import_module
 from pathlib import Path
 
-from batter.base.atomic import check_output
+from batter.base.atomic import check_output, staged_folder
 from batter.base.cli import ArgumentParser, run
 from batter.base.errors import BatterError
 
@@ -26,6 +26,8 @@ BUILDERS = (
     ("games.json", "batter.play.games_report", "rebuild_games_report"),
 )
 """The file that marks a kind of run folder, and the function that builds its report."""
+STAGED = ("set.json", "config.json")
+"""The markers whose report is a folder of its own, rebuilt all or none."""
 DAMAGE = (ValueError, KeyError, TypeError, IndexError, EOFError, zipfile.BadZipFile)
 """What reading a damaged file raises (truncated JSON or NPZ, fields missing or of the wrong
 kind): the builders read only files on disk, so these mean a damaged folder."""
@@ -69,8 +71,15 @@ def report(argv: list[str] | None) -> int:
                 raise BatterError(f"{d} holds a search that wrote no summary.json yet")
             out = d / "report" if marker != "play.json" else d
             check_output(out, "the report", directory=True)
+            build = getattr(import_module(module), name)
             try:
-                page = getattr(import_module(module), name)(d)
+                if marker in STAGED:
+                    # The search's and the set's pages sit in report/ apart from what they
+                    # read: the whole report is staged, and replaces the old one or nothing.
+                    with staged_folder(out) as stage:
+                        page = out / build(d, report=stage).relative_to(stage)
+                else:
+                    page = build(d)
             except DAMAGE as e:
                 raise BatterError(
                     f"{d} is damaged ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}); "

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 import time
 from collections import Counter
@@ -20,7 +21,7 @@ from typing import Any
 
 import optuna
 
-from batter.base.atomic import check_apart, write_json
+from batter.base.atomic import check_apart, staged_folder, write_json
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
 from batter.base.errors import BatterError
 from batter.base.reading import read_json
@@ -43,7 +44,7 @@ from stroke_search.loop.search import (
 from stroke_search.loop.study import JOURNAL_NAME, open_storage, peek_study, sqlite_file
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
-from stroke_search.reports.artifacts import FILM, RESULTS, replay_qpos, save_film, save_results
+from stroke_search.reports.artifacts import replay_qpos, save_film, save_results
 from stroke_search.reports.figures import draw_fan, fan_data
 from stroke_search.reports.search_report import build_search_report
 
@@ -441,23 +442,29 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
 def write_run(
     job: Job, result: SearchResult, verdict: Verdict | None, baselines: Baselines | None
 ) -> list[Path]:
-    """Every output of a run: tables, summary, figures, artifacts and its report."""
+    """Every output of a run: tables, summary, figures, artifacts and its report, all or none.
+
+    They are written into a staging folder inside the run folder and moved into place when all
+    are written, the report's page last; the study and config.json stay where they are, read
+    there by the report. A stop or a full disk midway leaves the outputs of the run before."""
     cfg = job.cfg
-    written = write_outputs(cfg, result, verdict)
-    if result.winner is not None:
-        draw_fan(
-            fan_data(
-                [result.winner.name], result.top_results[:1], targets=[cfg.target_y], winner=0
-            ),
-            job.folder.winner_paths,
-            f"{result.winner.name}: {result.winner.rollouts} noisy rollouts ({cfg.noise}) "
-            f"from {PLAY_REST.upper()}",
-        )
-        written.append(job.folder.winner_paths)
-        assert baselines is not None
-        written.extend(save_artifacts(cfg, result, baselines))
-        written.append(build_search_report(cfg.out))
-    return written
+    with staged_folder(job.folder.root) as stage:
+        staged = RunFolder(stage)
+        written = write_outputs(cfg, result, verdict, staged)
+        if result.winner is not None:
+            draw_fan(
+                fan_data(
+                    [result.winner.name], result.top_results[:1], targets=[cfg.target_y], winner=0
+                ),
+                staged.winner_paths,
+                f"{result.winner.name}: {result.winner.rollouts} noisy rollouts ({cfg.noise}) "
+                f"from {PLAY_REST.upper()}",
+            )
+            written.append(staged.winner_paths)
+            assert baselines is not None
+            written.extend(save_artifacts(cfg, result, baselines, staged))
+            written.append(build_search_report(stage, live=job.folder.root))
+    return [job.folder.root / p.relative_to(stage) for p in written]
 
 
 def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Baselines]:
@@ -482,19 +489,22 @@ def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Base
     return verdict, b
 
 
-def save_artifacts(cfg: SearchConfig, result: SearchResult, b: Baselines) -> list[Path]:
+def save_artifacts(
+    cfg: SearchConfig, result: SearchResult, b: Baselines, folder: RunFolder
+) -> list[Path]:
     """Rollouts of the top candidates and of the baselines (same noise, same draws), and the
-    winner's nominal replay, so that reports rebuild without running anything."""
+    winner's nominal replay, so that reports rebuild without running anything; into
+    ``folder``."""
     assert result.winner is not None
     groups = {
         "top": [(t.name, r) for t, r in zip(result.top, result.top_results, strict=True)],
         "baseline": [*b.hand, *([b.shipped] if b.shipped else [])],
     }
-    save_results(cfg.out / RESULTS, groups)
+    save_results(folder.rollouts, groups)
     w = result.winner
     spec = w.stroke()
-    save_film(cfg.out / FILM, replay_qpos(result.play_engine, spec))
-    return [cfg.out / RESULTS, cfg.out / FILM]
+    save_film(folder.film, replay_qpos(result.play_engine, spec))
+    return [folder.rollouts, folder.film]
 
 
 def search(argv: list[str] | None) -> int:
@@ -539,12 +549,25 @@ def finish_set(
     winners = [o.winner for _, o in outcomes if o.winner is not None]
     if not winners:
         return
-    for w in winners:
-        save(w, root.strokes / f"{w.name}.json")
     from stroke_search.reports.set_report import build_set_report
 
     noise = outcomes[0][0].cfg.noise
-    page = build_set_report(root.root, root.strokes, noise)
+    # The set's tables and its report, all or none: the report compares the whole set, so the
+    # tables of targets searched before (a resumed set) are staged beside the new winners.
+    with staged_folder(root.root) as stage:
+        staged = RunFolder(stage)
+        new = {f"{w.name}.json" for w in winners}
+        staged.strokes.mkdir()
+        if root.strokes.is_dir():
+            for old in sorted(root.strokes.glob("*.json")):
+                if old.name not in new and old.is_file():
+                    shutil.copyfile(old, staged.strokes / old.name)
+        for w in winners:
+            save(w, staged.strokes / f"{w.name}.json")
+        staged_page = build_set_report(
+            root.root, staged.strokes, noise, report=staged.report, shown=root.strokes
+        )
+        page = root.root / staged_page.relative_to(stage)
     if not quiet:
         print(f"wrote {root.strokes}/ ({len(winners)} tables)")
         print(f"wrote {page}")

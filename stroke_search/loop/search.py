@@ -425,10 +425,14 @@ def with_verdict(table: StrokeTable, verdict: Verdict) -> StrokeTable:
 
 
 def write_outputs(
-    cfg: SearchConfig, result: SearchResult, verdict: Verdict | None = None
+    cfg: SearchConfig,
+    result: SearchResult,
+    verdict: Verdict | None = None,
+    folder: RunFolder | None = None,
 ) -> list[Path]:
-    """The winner's table, the top candidates' tables and a summary, each written atomically."""
-    folder = RunFolder(cfg.out)
+    """The winner's table, the top candidates' tables and a summary, each written atomically,
+    into ``folder`` (default the run folder ``cfg.out``; a search stages them elsewhere)."""
+    folder = folder or RunFolder(cfg.out)
     written = []
     if result.winner is not None:
         p = folder.strokes / f"{result.winner.name}.json"  # a stroke directory of its own

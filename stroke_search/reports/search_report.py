@@ -1034,20 +1034,28 @@ def baseline_html(
     )
 
 
-def build_search_report(run_dir: Path) -> Path:
-    """Write ``run_dir/report/index.html`` and its PNGs from what the run folder holds."""
+def build_search_report(
+    run_dir: Path, live: Path | None = None, report: Path | None = None
+) -> Path:
+    """Write ``run_dir/report/index.html`` and its PNGs from what the run folder holds.
+
+    ``live`` is the run folder the study and its settings live in, when ``run_dir`` is where
+    a search stages its outputs before they all move there at once (default ``run_dir``);
+    ``report`` is where the page and its figures go (default ``run_dir/report``), staged too
+    by ``batter-report``. The page links the run's files as ``../``, from ``report/``."""
     t0 = time.perf_counter()
     folder = RunFolder(Path(run_dir))
+    home = RunFolder(Path(live)) if live is not None else folder
     summary = folder.read_summary()
     cfg = summary.config
-    out = folder.report
+    out = Path(report) if report is not None else folder.report
     out.mkdir(parents=True, exist_ok=True)
     groups = load_results(folder.rollouts) if folder.rollouts.is_file() else {}
     top = groups.get("top", [])
     baseline = groups.get("baseline", [])
     target_y = cfg.target_y
     tables = _tables(folder, [n for n, _ in top])
-    study = _load_study(folder, summary)
+    study = _load_study(home, summary)
     trials = study.get_trials(deepcopy=False) if study is not None else []
     by_number = {t.number: t for t in trials}
     history = history_data(trials) if study is not None else None
@@ -1055,7 +1063,7 @@ def build_search_report(run_dir: Path) -> Path:
     parts = [
         interrupted_html(summary),
         verdict_html(verdict, summary),
-        run_html(summary, history, folder),
+        run_html(summary, history, home),
     ]
     if top:
         winner = tables.get(top[0][0])
@@ -1144,8 +1152,8 @@ def build_search_report(run_dir: Path) -> Path:
         "<h2>Files</h2><p>"
         + " · ".join(f"<a href='{a}'>{html.escape(b)}</a>" for a, b in files)
         + f"</p><p><small>Built in {time.perf_counter() - t0:.2f} s from "
-        f"{html.escape(str(folder.root))}; rebuild with <code>batter-report "
-        f"{html.escape(str(folder.root))}</code>.</small></p>"
+        f"{html.escape(str(home.root))}; rebuild with <code>batter-report "
+        f"{html.escape(str(home.root))}</code>.</small></p>"
     )
     write_page(out / "index.html", f"Stroke search: {cfg.target}", "\n".join(parts))
     return out / "index.html"

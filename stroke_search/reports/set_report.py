@@ -274,13 +274,21 @@ def _finite(d: dict[str, object]) -> dict[str, object]:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
 
-def build_set_report(root: Path, strokes: Path, noise: str) -> Path:
-    """Write ``root/report/index.html``: the set in ``strokes`` against the shipped set for
-    ``noise`` and the hand-tuned set, and each target's verdict."""
+def build_set_report(
+    root: Path,
+    strokes: Path,
+    noise: str,
+    report: Path | None = None,
+    shown: Path | None = None,
+) -> Path:
+    """Write ``root/report/index.html`` (or ``report/index.html``): the set in ``strokes``
+    against the shipped set for ``noise`` and the hand-tuned set, and each target's verdict.
+    ``shown`` is where the page says the set is (default ``strokes``): a search stages the
+    set before moving it there."""
     own = load_dir(strokes)
-    q = html.escape(str(strokes))
+    q = html.escape(str(shown or strokes))
     return build_comparison(
-        root / "report",
+        report or root / "report",
         [("this set", strokes), ("shipped", Path(shipped_dir(noise))), ("hand-tuned", HAND_DIR)],
         noise,
         f"Stroke set: {root.name}",
@@ -292,8 +300,9 @@ def build_set_report(root: Path, strokes: Path, noise: str) -> Path:
     )
 
 
-def rebuild_set_report(root: Path) -> Path:
-    """``batter-report`` on a set's folder."""
+def rebuild_set_report(root: Path, report: Path | None = None) -> Path:
+    """``batter-report`` on a set's folder; the page into ``report`` (default
+    ``root/report``)."""
     noise = "default"
     for config in sorted(root.glob("*/config.json")):
         try:
@@ -301,7 +310,7 @@ def rebuild_set_report(root: Path) -> Path:
             break
         except BatterError:
             continue
-    return build_set_report(root, RunFolder(root).strokes, noise)
+    return build_set_report(root, RunFolder(root).strokes, noise, report=report)
 
 
 def build_shipped_report(out: Path, noise: str = "default") -> Path:
