@@ -256,9 +256,7 @@ def _disk_full(*args, **kwargs):
     raise OSError(28, "No space left on device", "figure.png")
 
 
-def test_a_search_that_fails_writing_its_outputs_leaves_none_of_them(
-    tmp_path, monkeypatch, capsys
-):
+def test_a_search_that_fails_writing_its_outputs_leaves_none_of_them(tmp_path, monkeypatch, capsys):
     out = tmp_path / "run"
     argv = ["--target", "left", "--trials", "3", "--rollouts", "2", "--batch", "3"]
     argv += ["--out", str(out), "--quiet"]
