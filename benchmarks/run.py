@@ -182,8 +182,9 @@ def _search(
 def bench_engine() -> None:
     """The rollout engine's shortcuts (a rolling ball's path in closed form, the ball leaving
     the arm's part once its program cannot reach it) against simulating every rollout to its
-    end, on one batch: 24 random strokes of the search's space, 32 rollouts each; and the
-    batch's rows in one lane per core against one call across the cores at a time."""
+    end, on one batch: 24 random strokes of the search's space, 32 rollouts each; the batch's
+    rows in one lane per core against one call across the cores at a time; and the hand-over
+    once the ball is ahead of the program against once it is out of its round reach."""
     from stroke_search.engine.measure import programs
     from stroke_search.engine.noise import get_preset
     from stroke_search.engine.rollout import RolloutEngine
@@ -191,11 +192,13 @@ def bench_engine() -> None:
 
     specs = random_strokes(24, 0)
     figures = {}
-    for shortcuts, lanes in ((False, True), (True, False), (True, True)):
+    runs = ((False, True, False), (True, False, True), (True, True, True), (True, True, False))
+    for shortcuts, lanes, ahead in runs:
         eng = RolloutEngine(
             rest=specs[0].waypoints["postrecovery"],
             close_rolling=shortcuts,
             program_reach=shortcuts,
+            directional=ahead,
             lanes=lanes,
         )
         perts = eng.perturbations(32, get_preset("default"), 0)
@@ -206,9 +209,10 @@ def bench_engine() -> None:
             return 1.0 / (time.perf_counter() - t)
 
         rate = best_of(3, batch)
-        figures[shortcuts, lanes] = (1.0 / rate, eng.steps / 3, eng.ball_steps / 3)
-    (t0, s0, b0), (t1, s1, b1) = figures[False, True], figures[True, True]
-    t_one = figures[True, False][0]
+        figures[shortcuts, lanes, ahead] = (1.0 / rate, eng.steps / 3, eng.ball_steps / 3)
+    (t0, s0, b0), (t1, s1, b1) = figures[False, True, False], figures[True, True, True]
+    t_one = figures[True, False, True][0]
+    t_round, s_round, b_round = figures[True, True, False]
     emit("engine_batch_simulated_to_the_end", t0, "s")
     emit("engine_batch_steps_simulated_to_the_end", s0, "steps")
     emit("engine_batch_ball_only_steps_simulated_to_the_end", b0, "steps")
@@ -219,6 +223,10 @@ def bench_engine() -> None:
     emit("engine_batch_steps_vs_simulated_to_the_end", s1 / s0, "ratio")
     emit("engine_batch_one_call_across_cores", t_one, "s")
     emit("engine_batch_lanes_vs_one_call", t1 / t_one, "ratio")
+    # The ball handed over once it is ahead of the rest of the program, against only once it
+    # is out of the program's round reach: the arm's steps, and the batch's time.
+    emit("engine_arm_steps_ahead_vs_round_reach", (s1 - b1) / (s_round - b_round), "ratio")
+    emit("engine_batch_ahead_vs_round_reach", t1 / t_round, "ratio")
 
 
 def bench_search() -> None:

@@ -31,6 +31,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager, suppress
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any, NoReturn
 
@@ -337,23 +338,47 @@ Inputs = Mapping[str, Path | str | None] | Iterable[tuple[str, Path | str | None
 """What a command reads, each path named by the option that gives it (a name may repeat)."""
 
 
-def check_apart(out: Path | str, what: str, inputs: Inputs) -> None:
-    """Raise BatterError if the output ``out`` (named ``what``) is one of ``inputs`` (each
-    named by what gives it, e.g. ``"--strokes"``; None for one not given), lies inside an input
-    folder, or is a folder holding an input file: writing it would replace or pollute what the
-    command reads (a stroke directory with a report's JSON in it no longer loads). To be
-    called before any work; paths are compared resolved, links followed."""
+def check_apart(
+    out: Path | str,
+    what: str,
+    inputs: Inputs,
+    writes: Iterable[str] | None = None,
+    outputs: Inputs = (),
+) -> None:
+    """Raise BatterError if the output ``out`` (named ``what``) would replace or pollute what
+    the command reads, ``inputs`` (each named by what gives it, e.g. ``"--strokes"``; None for
+    one not given): a stroke directory with a report's JSON in it no longer loads.
+
+    Without ``writes``, ``out`` is written whole: it may not be an input, lie inside an input
+    folder, or be a folder holding an input file. With ``writes``, ``out`` is a folder the
+    command writes only those entries of (names, a folder's written into): none of them may be
+    an input, hold one (file or folder), or lie inside an input folder, and ``out`` may not lie
+    inside one. ``outputs`` are the command's other outputs, checked alike. To be called
+    before any work; paths are compared resolved, links followed."""
     o = _resolved(out, what)
-    for name, given in inputs.items() if isinstance(inputs, Mapping) else inputs:
+    named = [] if writes is None else [(w, _resolved(o / w, what)) for w in writes]
+    every = [
+        (name, given, kind)
+        for group, kind in ((inputs, "input"), (outputs, "output"))
+        for name, given in (group.items() if isinstance(group, Mapping) else group)
+    ]
+    for name, given, kind in every:
         if given is None:
             continue
         i = _resolved(given, name)
         if o == i:
-            raise OutputError(f"cannot write {what} {out}: it is the {name} input")
+            raise OutputError(f"cannot write {what} {out}: it is the {name} {kind}")
         if i.is_dir() and i in o.parents:
             raise OutputError(f"cannot write {what} {out}: it is inside the {name} folder {given}")
-        if o.is_dir() and not i.is_dir() and o in i.parents:
-            raise OutputError(f"cannot write {what} {out}: it holds the {name} input {given}")
+        if writes is None:
+            if o.is_dir() and not i.is_dir() and o in i.parents:
+                raise OutputError(f"cannot write {what} {out}: it holds the {name} {kind} {given}")
+            continue
+        for w, t in named:
+            if t == i or t in i.parents or (i.is_dir() and i in t.parents):
+                raise OutputError(
+                    f"cannot write {what} {out}: its {w} would overwrite the {name} {kind} {given}"
+                )
 
 
 def _resolved(path: Path | str, what: str) -> Path:
@@ -420,9 +445,20 @@ def staged_folder(out: Path | str) -> Iterator[Path]:
     done = False
     try:
         yield stage
-        with _stops_held():  # the renames take microseconds: a stop waits for them
+        moves: list[_Move] = []
+        try:
+            # First everything is put beside where it goes, on that file system (a copy where
+            # it is another: a report/ linked to another disk), so that nothing can fail but
+            # the renames; a full disk here leaves ``out`` as it was.
             for name in _page_last(stage):
-                _put(stage / name, out / name)
+                _prepare(stage / name, out / name, moves)
+            with _stops_held():  # the renames take microseconds: a stop waits for them
+                for move in moves:
+                    move.commit()
+        except BaseException:
+            for move in reversed(moves):
+                move.abort()
+            raise
         done = True
     finally:
         shutil.rmtree(stage, ignore_errors=True)
@@ -447,32 +483,83 @@ def _stops_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _put(src: Path, dest: Path) -> None:
-    """Move the staged ``src`` onto ``dest``."""
+@dataclass(frozen=True)
+class _Move:
+    """One staged entry's way into place. ``kind``: "rename" (``src``, the staged entry,
+    renamed onto ``dest``), "copy" (``src`` a copy beside ``dest``, on its file system, renamed
+    onto it), "through" (written through ``dest``, a special file) or "folder" (``dest`` a
+    folder made for the entries after it, removed again if the move is called off)."""
+
+    kind: str
+    src: Path
+    dest: Path
+
+    def commit(self) -> None:
+        try:
+            if self.kind == "through":
+                with opened(self.dest, "wb") as f:  # a device: as any output into one
+                    f.write(self.src.read_bytes())
+            elif self.kind != "folder":
+                os.replace(self.src, self.dest)
+        except OSError as e:
+            raise OutputError(f"cannot write {self.dest}: {_reason(e, self.dest)}") from None
+
+    def abort(self) -> None:
+        with suppress(OSError):
+            if self.kind == "copy":
+                self.src.unlink(missing_ok=True)
+            elif self.kind == "folder":
+                self.dest.rmdir()
+
+
+def _prepare(src: Path, dest: Path, moves: list[_Move]) -> None:
+    """Plan the move of the staged ``src`` onto ``dest`` (a file, or a folder's entries),
+    copying it beside ``dest`` where it cannot be renamed there."""
     try:
         if src.is_dir():
             if dest.exists() and not dest.is_dir():
                 raise OutputError(f"cannot write {dest}: it is not a folder")
             if not os.path.lexists(dest):
-                os.rename(src, dest)
-                return
+                if _same_device(src, dest.parent):
+                    moves.append(_Move("rename", src, dest))  # a new folder: renamed whole
+                    return
+                dest.mkdir()
+                moves.append(_Move("folder", src, dest))
             # An existing folder (or a link to one) is written into, file by file, never
             # replaced: what else it holds is someone's, as it is for any single output.
             for name in _page_last(src):
-                _put(src / name, dest / name)
+                _prepare(src / name, dest / name, moves)
             return
+        target = dest
         st = os.lstat(dest) if os.path.lexists(dest) else None
+        if st is not None and stat.S_ISLNK(st.st_mode):
+            target = Path(os.path.realpath(dest))  # a link is written through: into its file
+            st = os.stat(target) if target.exists() else None
         if st is not None and not stat.S_ISREG(st.st_mode):
             if stat.S_ISDIR(st.st_mode):
                 raise OutputError(f"cannot write {dest}: it is a directory")
-            with opened(dest, "wb") as f:  # through a link, into a device: as any output
-                f.write(src.read_bytes())
+            moves.append(_Move("through", src, target))
             return
         if st is not None:
-            os.chmod(src, stat.S_IMODE(st.st_mode))
-        os.replace(src, dest)
+            os.chmod(src, stat.S_IMODE(st.st_mode))  # a replaced file keeps its mode
+        if _same_device(src, target.parent):
+            moves.append(_Move("rename", src, target))
+            return
+        prefix, suffix = _temp_affixes(target)
+        fd, name = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=target.parent)
+        moves.append(_Move("copy", Path(name), target))
+        with os.fdopen(fd, "wb") as f:
+            f.write(src.read_bytes())
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(name, stat.S_IMODE(os.stat(src).st_mode))
     except OSError as e:
         raise OutputError(f"cannot write {dest}: {_reason(e, dest, src)}") from None
+
+
+def _same_device(src: Path, folder: Path) -> bool:
+    """Whether ``src`` can be renamed into ``folder``: the same file system."""
+    return os.stat(src).st_dev == os.stat(folder).st_dev
 
 
 def _page_last(folder: Path) -> list[str]:

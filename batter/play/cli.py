@@ -220,16 +220,22 @@ def play(argv: list[str] | None = None) -> int:
         video.check_memory(level.time_limit)
     if a.video is not None:
         check_output(a.video, "--video", formats=VIDEO_WRITERS)
+    files: tuple[str, ...] = ()
     if a.report is not None:
         from batter.play import games_report, play_report
 
-        files = games_report.FILES if a.seeds is not None else play_report.FILES
+        files = tuple(games_report.FILES if a.seeds is not None else play_report.FILES)
         check_output(a.report, "--report", directory=True, inside=dict.fromkeys(files, False))
     sources = [str(p) for p in (a.strokes or [default_dir(get_challenge(a.challenge).strokes)])]
     read = [*(("--strokes", s) for s in sources), ("--physics", a.physics)]
+    # Each output apart from what the game reads and from the outputs before it: a trace
+    # written where the video or the report's play.json then goes would be lost.
+    before: list[tuple[str, Path | str | None]] = []
     for what, out in (("--trace", a.trace), ("--video", a.video), ("--report", a.report)):
         if out is not None:
-            check_apart(out, what, read)
+            writes = files if what == "--report" else None
+            check_apart(out, what, read, writes=writes, outputs=before)
+            before.append((what, out))
     stroke_set = load_set([Path(s) for s in sources])
     physics = read_physics(a.physics) if a.physics is not None else None
     spec = GameSpec(

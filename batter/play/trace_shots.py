@@ -57,7 +57,14 @@ def _trace_rows(path: Path) -> tuple[np.ndarray, np.ndarray, list[str]]:
             if missing:
                 raise BatterError(f"trace {path} lacks the columns {', '.join(missing)}")
             t, pos, state = [], [], []
+            width = len(reader.fieldnames or ())
             for row in reader:
+                # A row cut short (a trace still being written) or run long is no sample.
+                if None in row or any(v is None for v in row.values()):
+                    got = width - sum(v is None for v in row.values()) + len(row.get(None) or [])
+                    raise BatterError(
+                        f"trace {path} line {reader.line_num}: {got} fields, expected {width}"
+                    )
                 try:
                     t.append(decimal_float(row["t"]))
                     pos.append([decimal_float(row[c]) for c in ("ball_x", "ball_y", "ball_z")])

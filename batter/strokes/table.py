@@ -19,6 +19,7 @@ import os
 import re
 from dataclasses import asdict, dataclass, field, fields
 from importlib.resources import files
+from itertools import pairwise
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -315,8 +316,20 @@ def _table(data: object) -> StrokeTable:
     if not isinstance(raw, list) or len(raw) != len(LINES_X):
         _fail(f"crossings must list the {len(LINES_X)} lines x = {LINES_X}")
     crossings = tuple(_crossing(c, x) for c, x in zip(raw, LINES_X, strict=True))
+    # A ball reaches each line after the one before it: lines every rollout reached must say
+    # so (a mean over fewer rollouts at a farther line may lean to the fast ones).
+    whole = [c for c in crossings if c.reached == 1.0]
+    for a, b in pairwise(whole):
+        if not b.t > a.t:
+            _fail(f"the ball crosses x = {b.x} at t = {b.t} s, not after x = {a.x} (t = {a.t} s)")
     target = d.get("target_y")
     contact = d.get("contact_time", 0.0)
+    if (
+        contact is not None
+        and whole
+        and _number(contact, "contact_time", 0.0, MAX_TIME) >= whole[0].t
+    ):
+        _fail(f"contact_time {contact} s is not before the ball crosses x = {whole[0].x}")
     cost = _object(d.get("cost", {}), "cost")
     if len(cost) > MAX_COST_TERMS:
         _fail(f"cost has {len(cost)} terms, more than {MAX_COST_TERMS}")
@@ -399,12 +412,18 @@ def load_dir(directory: Path | str = DEFAULT_DIR) -> list[StrokeTable]:
         if d.exists():
             raise TableError(f"{d} is not a directory of stroke tables")
         raise TableError(f"stroke directory {d} does not exist")
-    tables = [load(p) for p in table_files(d)]
+    files = table_files(d)
+    tables = [load(p) for p in files]
     if not tables:
         raise TableError(f"no stroke tables (*.json) in {d}")
-    names = [t.name for t in tables]
-    if len(set(names)) != len(names):
-        raise TableError(f"stroke directory {d} has two tables with one name")
+    seen: dict[str, Path] = {}
+    for p, t in zip(files, tables, strict=True):
+        if t.name in seen:
+            raise TableError(
+                f"stroke directory {d} has two tables named {t.name!r}: "
+                f"{seen[t.name].name} and {p.name}"
+            )
+        seen[t.name] = p
     rest = tables[0].pose("postrecovery")
     for t in tables[1:]:
         if not np.allclose(t.pose("postrecovery"), rest, atol=1e-6):

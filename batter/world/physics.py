@@ -293,7 +293,8 @@ def _contacts(data: object) -> ContactParams:
             s = _obj(d[name], f"world.contacts.{name}")
             _only(s, {"restitution", "friction"}, f"world.contacts.{name}")
             kw[name] = Surface(
-                _num(s.get("restitution"), f"{name}.restitution", 0.0, 1.0),
+                # Below 0.136 the contact is over-damped, and every restitution the same.
+                _num(s.get("restitution"), f"{name}.restitution", MIN_RESTITUTION, 1.0),
                 _num(s.get("friction"), f"{name}.friction", 0.0, 10.0),
             )
     for name, lo, hi in (
@@ -328,7 +329,11 @@ def world_from_json(data: object) -> WorldPhysics:
         if e.get("fitted", False) is not True:
             continue
         if e.get("sigma") is not None:
-            sigma.append((name, _num(e["sigma"], f"parameters.{name}.sigma", 0.0)))
+            # Noise presets spread draws by it: more than ten times the parameter's whole
+            # range says nothing a range does not, and would only be clipped.
+            spec = PARAMETERS[name]
+            wide = 10.0 * (spec.hi - spec.lo)
+            sigma.append((name, _num(e["sigma"], f"parameters.{name}.sigma", 0.0, wide)))
     world = WorldPhysics(contacts, servo, tuple(sigma))
     for name, spec in PARAMETERS.items():
         # What batter-calibrate can fit is what the contact model holds stably at 2 ms (a

@@ -174,7 +174,12 @@ def fit(argv: list[str]) -> int:
     jitter = _jitter(a.jitter)
     out: Path = a.out or Path("runs") / f"calibrate-{a.observations.stem}"
     check_output(out, "--out", directory=True, inside={"physics.json": False, "report": True})
-    check_apart(out, "--out", {"--strokes": a.strokes})
+    check_apart(
+        out,
+        "--out",
+        {"--strokes": a.strokes, "observations": a.observations},
+        writes=("physics.json", "report"),
+    )
     # Read once, before the fit: the bytes hashed are the bytes fitted (UTF-8 round-trips).
     observed = read_text(a.observations, "observations")
     shots = parse_observations(observed, str(a.observations))

@@ -10,6 +10,7 @@ name, so this command knows neither the optimizer nor the robot until a folder a
 
 from __future__ import annotations
 
+import warnings
 import zipfile
 from importlib import import_module
 from pathlib import Path
@@ -28,9 +29,20 @@ BUILDERS = (
 """The file that marks a kind of run folder, and the function that builds its report."""
 STAGED = ("set.json", "config.json")
 """The markers whose report is a folder of its own, rebuilt all or none."""
-DAMAGE = (ValueError, KeyError, TypeError, IndexError, EOFError, zipfile.BadZipFile)
+DAMAGE = (
+    ValueError,
+    KeyError,
+    TypeError,
+    IndexError,
+    AttributeError,
+    EOFError,
+    zipfile.BadZipFile,
+    RuntimeWarning,
+)
 """What reading a damaged file raises (truncated JSON or NPZ, fields missing or of the wrong
-kind): the builders read only files on disk, so these mean a damaged folder."""
+kind: a list where a mapping was) and the warnings NumPy gives on what no run writes (no games,
+a time of 1e308 s), made errors: the builders read only files on disk, so these mean a damaged
+folder."""
 
 
 def report(argv: list[str] | None) -> int:
@@ -73,17 +85,20 @@ def report(argv: list[str] | None) -> int:
             check_output(out, "the report", directory=True)
             build = getattr(import_module(module), name)
             try:
-                if marker in STAGED:
-                    # The search's and the set's pages sit in report/ apart from what they
-                    # read: the whole report is staged, and replaces the old one or nothing.
-                    with staged_folder(out) as stage:
-                        page = out / build(d, report=stage).relative_to(stage)
-                else:
-                    page = build(d)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", RuntimeWarning)
+                    if marker in STAGED:
+                        # The search's and the set's pages sit in report/ apart from what
+                        # they read: the whole report is staged, and replaces the old one or
+                        # nothing.
+                        with staged_folder(out) as stage:
+                            page = out / build(d, report=stage).relative_to(stage)
+                    else:
+                        page = build(d)
             except DAMAGE as e:
+                first = str(e).splitlines()[0] if str(e) else ""
                 raise BatterError(
-                    f"{d} is damaged ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}); "
-                    "run what made it again"
+                    f"{d} is damaged ({type(e).__name__}: {first}); run what made it again"
                 ) from None
             print(f"wrote {page}")
             return 0

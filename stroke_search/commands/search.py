@@ -33,7 +33,7 @@ from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_d
 from stroke_search.loop.config import MAX_SEED, PLAY_REST, SearchConfig, read_config
 from stroke_search.loop.interrupt import GentleStop
 from stroke_search.loop.pruning import PRUNERS
-from stroke_search.loop.run_folder import ResumeConflict, RunFolder
+from stroke_search.loop.run_folder import RUN_ENTRIES, ResumeConflict, RunFolder
 from stroke_search.loop.search import (
     SearchResult,
     run_search,
@@ -232,8 +232,20 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         )
     root = RunFolder(out)
     root.check_usable()
-    warm = [("--warm-start", p) for p in a.warm_start or [] if str(p) != "none"]
-    check_apart(out, "--out", [*warm, ("--physics", a.physics)])
+    sources, _ = warm_sources(a, settings["noise"])
+    # What the run writes in --out must not be what it reads: a warm start, the physics file,
+    # or an SQLite storage's database (a summary.json written over it ends the study).
+    read = [
+        *(("--warm-start", p) for p in sources),
+        ("--physics", a.physics),
+        ("--storage", sqlite_file(a.storage)),
+    ]
+    writes = (
+        ("set.json", "strokes", "report", *(root.sub(name).root.name for name, _ in targets))
+        if is_set
+        else RUN_ENTRIES
+    )
+    check_apart(out, "--out", read, writes=writes)
     _check_kind(root, is_set, targets if a.resume and (a.set or a.targets is not None) else None)
     jobs: list[Job] = []
     notes: list[str] = []

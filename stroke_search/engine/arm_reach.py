@@ -23,6 +23,15 @@ away on a straight path only gets farther, however it bounces.
 
 Every point of a geom lies within its bounding radius (MuJoCo's ``geom_rbound``) of its
 centre, so the arm's reach at an instant is the largest centre distance plus that radius.
+
+That bound is round: a follow-through that swings wide to one side keeps a ball on the other
+side in "reach" long after the ball has left the paddle behind. ``behind`` asks the same
+question along the ball's own direction u instead: if the ball's speed along u can never fall
+to zero (the test above, along u), the ball only moves forward in u, and once every geom of the
+rest of the program (its setpoints from ``LAG`` before now on, each geom's centre plus its
+bounding radius, widened as above) lies behind the ball's line across u, nothing of the arm
+can reach it again. On the shipped strokes this hands the ball over about a quarter of the
+arm's steps sooner, with the same rollouts (tests compare both with simulating everything).
 """
 
 from __future__ import annotations
@@ -40,6 +49,8 @@ ALLOWANCE = 0.10
 """Fixed widening of the setpoints' reach for the simulated arm's (m)."""
 AWAY_SPEED = 0.10
 """Least speed away from the shoulder, beyond what a slip could undo (m/s)."""
+LAG = 0.1
+"""How long before an instant the setpoints are that the simulated arm can still be at (s)."""
 
 
 def arm_geoms(model: mujoco.MjModel) -> np.ndarray:
@@ -62,9 +73,10 @@ def setpoint_reach(
     n_substeps: int,
     horizon: int,
     shoulder: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per physics step up to ``horizon``: the program's setpoints' reach then, and the most
-    it will reach from then on (m), each (horizon,). The last setpoint holds after the end."""
+    it will reach from then on (m), each (horizon,); and per setpoint its geoms' centres in
+    the floor's plane (m), (setpoints, geoms, 2). The last setpoint holds after the end."""
     d = mujoco.MjData(model)
     geoms = arm_geoms(model)
     rbound = model.geom_rbound[geoms]
@@ -78,7 +90,41 @@ def setpoint_reach(
     if len(steps) < horizon:
         steps = np.concatenate([steps, np.full(horizon - len(steps), now[-1])])
     future = np.maximum.accumulate(steps[::-1])[::-1]
-    return steps, future
+    return steps, future, at[:, :, :2].copy()
+
+
+def behind(
+    ball: np.ndarray,
+    centres: np.ndarray,
+    first: np.ndarray,
+    rbound: np.ndarray,
+    pad: np.ndarray,
+    slope: np.ndarray,
+    time_left: np.ndarray,
+) -> np.ndarray:
+    """Which balls are ahead of all that is left of their arm's program, for good.
+
+    ``ball`` is (rows, 13) as for ``out_of_reach``; ``centres`` each row's setpoints' geom
+    centres in the floor's plane (rows, setpoints, geoms, 2), of which those from ``first``
+    (rows,) on are left (counted from ``LAG`` before now: the arm trails its setpoints);
+    ``rbound`` the geoms' bounding radii (m); ``pad`` how far (m), per row, the arm may be
+    from its setpoints' geoms beyond that, contact margins and the ball's radius included.
+
+    Seen along the ball's direction in the floor's plane u, a ball whose speed along u can
+    never fall to zero (the test of ``out_of_reach``, along u) only moves forward in u; if the
+    whole of the arm's remaining program, padded, is behind the ball's line across u, nothing
+    of the arm can reach it again, however far the ball is from the shoulder.
+    """
+    v = ball[:, 7:9]
+    speed = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
+    u = v / speed[:, None]
+    ahead = np.einsum("akgd,ad->akg", centres - ball[:, None, None, :2], u) + rbound
+    left = np.arange(centres.shape[1])[None, :] >= first[:, None]
+    front = np.where(left[:, :, None], ahead, -np.inf).max(axis=(1, 2))
+    slipping = slip(ball, BALL_RADIUS)
+    reversal = np.linalg.norm(slope, axis=1) * time_left
+    keeps_going = speed > 2.0 / 7.0 * slipping + reversal + AWAY_SPEED
+    return np.asarray((front + pad < 0.0) & keeps_going)
 
 
 def out_of_reach(

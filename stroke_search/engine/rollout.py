@@ -69,12 +69,14 @@ HORIZON = 4.0
 by then is too slow to beat chasing goalies, and counts as short."""
 MODEL_CACHE = 2048
 """Most perturbed model sets an engine keeps (each a few hundred kB)."""
-RULES = 2
+RULES = 3
 """Version of what a rollout measures, raised by any change that alters a rollout's figures (a
 change that leaves them the same bit for bit keeps it). A study's trials compare only under one
 version: a search refuses to resume a study begun under another (``study.check_rules``).
 1: studies from before the version was recorded; 2: the time limit counts from each rollout's
-swing, a rollout's first event ends it, and a rolling ball's path is written in closed form."""
+swing, a rollout's first event ends it, and a rolling ball's path is written in closed form;
+3: the ball also leaves the arm's part once it is ahead of all that is left of the program along
+its own direction (``arm_reach.behind``)."""
 GROUND_CHUNK = 10
 """Physics steps per chunk of the first phase on uneven ground: the slope then starts at most
 20 ms after the ball leaves its pad (about 1 mm of drift at the goal per degree)."""
@@ -94,7 +96,11 @@ class RolloutEngine:
         close_rolling: bool = True,
         program_reach: bool = True,
         lanes: bool = True,
+        directional: bool = True,
     ) -> None:
+        self.directional = directional
+        """Whether the ball also leaves the arm's part once it is ahead of all that is left of
+        the program, along its own direction (``arm_reach.behind``)."""
         self.lanes = lanes
         """Whether a batch's rows are dealt into one lane (Python thread) per core, rather than
         simulated by one call across all cores with the referee between calls (the same
@@ -207,7 +213,13 @@ class RolloutEngine:
         reach = [
             arm_reach.setpoint_reach(self.model, prog, sub, horizon, SHOULDER) for prog in programs
         ]
-        reaches = (np.array([r[0] for r in reach]), np.array([r[1] for r in reach]))
+        # Each program's setpoints' geom centres, the last held to the longest program's end.
+        k_max = max(len(r[2]) for r in reach)
+        centres = np.array(
+            [np.concatenate([r[2], np.repeat(r[2][-1:], k_max - len(r[2]), 0)]) for r in reach]
+        )
+        reaches = (np.array([r[0] for r in reach]), np.array([r[1] for r in reach]), centres)
+        last = np.array([len(r[2]) - 1 for r in reach])
         margins = np.array(
             [p.contacts.ball_margin + p.contacts.robot_margin for p in perturbations]
         )
@@ -226,6 +238,7 @@ class RolloutEngine:
                 n_r,
                 row_start,
                 reaches,
+                last,
                 margins,
                 gravity[:, :2],
                 rows,
@@ -336,7 +349,8 @@ class RolloutEngine:
         tr: BallReferee,
         n_r: int,
         start: np.ndarray,
-        reach: tuple[np.ndarray, np.ndarray],
+        reach: tuple[np.ndarray, np.ndarray, np.ndarray],
+        last: np.ndarray,
         margins: np.ndarray,
         slope: np.ndarray,
         rows: np.ndarray,
@@ -348,11 +362,14 @@ class RolloutEngine:
         ``halt`` is set it stops at the next chunk, its rows unfinished.
 
         ``reach`` is each program's setpoints' reach per step and the most they will reach
-        from then on (``arm_reach``), each (programs, horizon); ``margins`` each
+        from then on (``arm_reach``), each (programs, horizon), and its setpoints' geom centres
+        in the floor's plane, (programs, setpoints, geoms, 2), the last held to the longest
+        program's end; ``last`` each program's last setpoint; ``margins`` each
         perturbation's two contact margins (m) and ``slope`` the horizontal part of its
         ball-only model's gravity (m/s^2)."""
         m = self.model
-        now_reach, future_reach = reach
+        now_reach, future_reach, centres = reach
+        lag = round(arm_reach.LAG / (m.opt.timestep * self.n_substeps))
         rbound = m.geom_rbound[self._arm_geoms]
         gap = np.zeros(len(state0))
         """Per row, the largest gap seen between its arm's reach and its setpoints' (m)."""
@@ -405,6 +422,19 @@ class RolloutEngine:
                 slope[active % n_r],
                 (tr.horizon[active] - steps0 - n) * m.opt.timestep,
             )
+            if self.directional:
+                ended = steps0 + n
+                behind = arm_reach.behind(
+                    np.concatenate([end[:, qa : qa + 7], end[:, va : va + 6]], axis=1),
+                    centres[prog],
+                    # The arm holds its program's last setpoint once the program has ended.
+                    np.clip(ended // self.n_substeps - lag, 0, last[prog]),
+                    rbound,
+                    arm_reach.ALLOWANCE + 2.0 * gap[active] + BALL_RADIUS + margins[active % n_r],
+                    slope[active % n_r],
+                    (tr.horizon[active] - ended) * m.opt.timestep,
+                )
+                beyond |= behind
             if self.ground:  # the ball-only model's gravity is the slope's: off the pad only
                 beyond &= ~ground.on_pad(ball[:, -1, :2])
             late = steps0 + n >= tr.horizon[active]

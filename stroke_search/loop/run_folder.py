@@ -32,6 +32,18 @@ from stroke_search.loop.verdict import Standing, Verdict
 ROLLOUTS = "rollouts.npz"
 FILM = "film.npz"
 WINNER_PATHS = "winner_paths.png"
+RUN_ENTRIES = (
+    "config.json",
+    JOURNAL_NAME,
+    "strokes",
+    "top",
+    "summary.json",
+    ROLLOUTS,
+    FILM,
+    WINNER_PATHS,
+    "report",
+)
+"""What a search writes in its run folder (files, and folders it writes into)."""
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ def parse_target(text: str) -> tuple[str, float]:
 
     A numeric target's name keeps two decimals where they say it exactly (``y+0.35``) and
     every digit otherwise (``y+0.351``), so two targets never share a name."""
+    text = text.strip()  # " left" as "0.35 ": space around a word is no part of it
     if text in TARGETS:
         return text, TARGETS[text]
     try:

@@ -6,6 +6,7 @@ import os
 import stat
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -453,6 +454,32 @@ def test_an_output_is_never_an_input_nor_inside_one(tmp_path):
     atomic.check_apart(tmp_path, "--out", {"--strokes": d})
 
 
+def test_a_folder_written_in_part_is_checked_by_what_it_writes(tmp_path):
+    """A run folder holds the search's own files beside anything else: only what it writes
+    there may not be an input, hold one, or lie in one."""
+    out = tmp_path / "run"
+    (out / "strokes").mkdir(parents=True)
+    (out / "mine.db").write_text("x")
+    (out / "summary.json").write_text("x")
+    writes = ("strokes", "summary.json", "report")
+    refused = [
+        ({"--storage": out / "summary.json"}, "its summary.json would overwrite the --storage"),
+        ({"--warm-start": out / "strokes"}, "its strokes would overwrite the --warm-start"),
+        ({"obs": out / "report" / "index.html"}, "its report would overwrite the obs input"),
+        ({"--strokes": out}, "it is the --strokes input"),
+    ]
+    for inputs, why in refused:
+        with pytest.raises(BatterError, match=why):
+            atomic.check_apart(out, "--out", inputs, writes=writes)
+    # What it does not write is its own business: a database beside the run's files.
+    atomic.check_apart(out, "--out", {"--storage": out / "mine.db"}, writes=writes)
+    # Another output of the same command counts as one, and says so.
+    with pytest.raises(BatterError, match="it is the --trace output"):
+        atomic.check_apart(
+            tmp_path / "v.gif", "--video", {}, outputs=[("--trace", tmp_path / "v.gif")]
+        )
+
+
 def test_a_loop_of_links_as_an_output_or_an_input_is_one_line(tmp_path):
     (tmp_path / "a").symlink_to(tmp_path / "b")
     (tmp_path / "b").symlink_to(tmp_path / "a")
@@ -507,6 +534,53 @@ def test_a_staged_folder_writes_into_folders_and_through_links(tmp_path):
     assert (out / "linked").is_symlink() and (out / "physics.json").is_symlink()
     assert target.read_text() == "{}"
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_staged_folder_onto_another_file_system_is_copied_beside_each_place(
+    tmp_path, monkeypatch
+):
+    """A report/ linked to another disk cannot take a rename from the staging folder: each file
+    is copied beside its place first, then renamed (as if every folder were on another disk)."""
+    out = tmp_path / "cal"
+    (out / "report").mkdir(parents=True)
+    (out / "report" / "fig.png").write_text("old")
+    os.chmod(out / "report" / "fig.png", 0o600)
+    monkeypatch.setattr(atomic, "_same_device", lambda src, folder: False)
+    with atomic.staged_folder(out) as stage:
+        atomic.write_text(stage / "physics.json", "{}")
+        atomic.write_text(stage / "report" / "fig.png", "new")
+        atomic.write_text(stage / "report" / "deep" / "index.html", "page")
+    assert (out / "physics.json").read_text() == "{}"
+    assert (out / "report" / "fig.png").read_text() == "new"
+    assert stat.S_IMODE((out / "report" / "fig.png").stat().st_mode) == 0o600
+    assert (out / "report" / "deep" / "index.html").read_text() == "page"
+    assert [p.name for p in out.rglob(".*")] == []  # no copies or staging left
+
+
+def test_a_staged_folder_that_cannot_be_put_in_place_changes_nothing(tmp_path, monkeypatch):
+    """The disk behind a linked report/ fills up while the files are copied beside their
+    places: none is renamed, the copies made are removed, and a folder made for them too."""
+    out = tmp_path / "rep"
+    out.mkdir()
+    for name in ("a.png", "index.html"):
+        (out / name).write_text("old")
+    monkeypatch.setattr(atomic, "_same_device", lambda src, folder: False)
+    real = tempfile.mkstemp
+    calls = []
+
+    def full(*args, **kwargs):  # the second copy finds the disk full
+        calls.append(1)
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(*args, **kwargs)
+
+    with pytest.raises(BatterError, match="No space left"), atomic.staged_folder(out) as stage:
+        atomic.write_text(stage / "a.png", "new")
+        atomic.write_text(stage / "new" / "b.png", "new")
+        atomic.write_text(stage / "index.html", "new")
+        monkeypatch.setattr(atomic.tempfile, "mkstemp", full)  # from the moves on
+    assert sorted(p.name for p in out.iterdir()) == ["a.png", "index.html"]
+    assert [p.read_text() for p in sorted(out.iterdir())] == ["old", "old"]
 
 
 def test_a_staging_folder_a_killed_writer_left_is_removed(tmp_path):

@@ -181,7 +181,8 @@ def test_a_mutated_file_loads_in_range_or_is_one_batter_error(tmp_path, data):
     st.sampled_from(BASES),
     st.fixed_dictionaries({k: st.integers(1, MAX_FRAMES) for k in FRAME_KEYS}),
     st.integers(1, MAX_FRAMES),
-    st.lists(st.floats(0.0, MAX_TIME), min_size=4, max_size=4),
+    # Crossing times grow with x, after the contact (under a second from the decision).
+    st.lists(st.floats(1.0, MAX_TIME), min_size=4, max_size=4, unique=True).map(sorted),
     st.lists(st.floats(-MAX_ABS_Y, MAX_ABS_Y), min_size=4, max_size=4),
     st.floats(0.0, MAX_TIME),
 )
@@ -246,6 +247,9 @@ def _set(path, value):
         (_set(("kind",), "other"), "kind"),
         (_set(("target_y",), 2.0), "target_y"),
         (_set(("contact_time",), -1.0), "contact_time"),
+        # A ball that reaches a line before the one in front of it, or before its contact.
+        (_set(("crossings", 2, "t"), 0.5), "not after x = 2.5"),
+        (_set(("contact_time",), 30.0), "is not before the ball crosses x = 2.0"),
         (_set(("cost", "total"), "1.0"), "must be a number"),
         (_set(("provenance",), []), "provenance must be an object"),
     ],
