@@ -42,6 +42,9 @@ from stroke_search.loop.study import (
 from stroke_search.loop.targets import parse_target
 from stroke_search.loop.verdict import Verdict
 
+WARM_START = "fixed_params"
+"""The system attribute Optuna gives an enqueued trial: here, a warm start."""
+
 __all__ = [
     "SearchConfig",
     "SearchResult",
@@ -353,11 +356,15 @@ def _measure_top(
 ) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams], int]:
     """Measure the best trials again under fresh noise draws, from the pose the robot waits
     in (``engine.rest``), and rank them by that: what is ranked is what will be played.
-    Candidates none of whose rollouts reached the goal line or scored are left out."""
-    done = sorted(
-        (t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None),
-        key=lambda t: t.value,  # type: ignore[arg-type, return-value]
-    )[: cfg.top_k]
+    The trials the search started from (``--warm-start``) are measured with them, whatever
+    their cost in the search, so the winner is never worse, measured the same way, than a
+    stroke the search was given. Candidates none of whose rollouts reached the goal line or
+    scored are left out."""
+    complete = [t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None]
+    done = sorted(complete, key=lambda t: t.value)[: cfg.top_k]  # type: ignore[arg-type, return-value]
+    # A few lucky rollouts can push a warm start out of the top by the search's own cost.
+    kept = {t.number for t in done}
+    done += [t for t in complete if WARM_START in t.system_attrs and t.number not in kept]
     if not done:
         return [], [], [], 0
     searched = [

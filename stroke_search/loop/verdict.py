@@ -129,16 +129,19 @@ def judge(
     if hand is not None and winner.cost > hand.cost:
         w, h = _apart(winner.cost, hand.cost)
         problems.append(f"costs more than the hand-tuned {hand.name} ({w} > {h})")
+    behind = False  # whether the shipped stroke is better, told apart at six decimals
     if shipped is not None:
         w, s = _apart(winner.cost, shipped.cost)
-        if winner.cost > shipped.cost:
-            notes.append(f"the shipped {shipped.name} is better for this target ({s} < {w})")
-        elif winner.cost == shipped.cost:
+        behind = w != s and winner.cost > shipped.cost
+        if w == s:
+            # The shipped stroke itself, re-solved from its parameters: equal but for rounding.
             notes.append(f"as good as the shipped {shipped.name} (cost {s})")
+        elif behind:
+            notes.append(f"the shipped {shipped.name} is better for this target ({s} < {w})")
         else:
             notes.append(f"better than the shipped {shipped.name} ({w} < {s})")
     advice = ""
-    if problems or (shipped is not None and winner.cost > shipped.cost):
+    if problems or behind:
         advice = f"try more trials (--trials {max(2 * trials, 500)}) or --warm-start {warm_hint}"
     return Verdict(target, target_y, winner, hand, shipped, tuple(problems), tuple(notes), advice)
 

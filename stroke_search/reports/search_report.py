@@ -22,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import optuna
+from matplotlib.collections import LineCollection
 from optuna.trial import FrozenTrial, TrialState
 
 from batter.base.atomic import save_figure
@@ -463,10 +464,15 @@ def draw_parallel(data: ParallelData, path: Path) -> Path:
         costs = np.maximum(data.costs, 1e-3)
         norm = LogNorm(float(costs.min()), float(costs.max()) * (1 + 1e-9))
         cmap = plt.cm.viridis_r
-        for i in order:
-            if int(data.numbers[i]) in data.marked:
-                continue
-            ax.plot(x, data.scaled[i], color=cmap(norm(costs[i])), lw=0.8, alpha=0.6)
+        # One collection for hundreds of trials: a line each drew ten times slower, the same.
+        rest = [int(i) for i in order if int(data.numbers[i]) not in data.marked]
+        lines = LineCollection(
+            [np.column_stack([x, data.scaled[i]]) for i in rest],
+            colors=[cmap(norm(costs[i])) for i in rest],
+            linewidths=0.8,
+            alpha=0.6,
+        )
+        ax.add_collection(lines)
         for rank, n in reversed(list(enumerate(data.marked))):
             hit = np.flatnonzero(data.numbers == n)
             if not hit.size:

@@ -527,3 +527,31 @@ def test_a_budget_of_one_trial_runs_the_warm_start_and_ends(tmp_path):
     assert r.returncode == 0, r.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["trials"] == 1 and summary["complete"] + summary["pruned"] == 1
+
+
+@pytest.mark.slow
+def test_the_strokes_a_search_starts_from_are_measured_with_its_best(tmp_path):
+    """A warm start outside the search's best by its own few rollouts is still measured again,
+    so the winner is never worse, measured the same way, than a stroke the search was given."""
+    from stroke_search.loop.search import warm_start_params
+
+    given = [
+        warm_start_params(load(DEFAULT_DIR / f"search_{n}.json")) for n in ("center", "y+0.35")
+    ]
+    cfg = SearchConfig(
+        "center",
+        0.0,
+        trials=6,
+        rollouts=4,
+        batch=3,
+        top_k=1,
+        eval_rollouts=8,
+        out=tmp_path,
+        warm_start=tuple(given),
+    )
+    r = run_search(cfg)
+    measured = {t.provenance["trial"] for t in r.top}
+    # Both warm starts (trials 0 and 1) reach the goal and score; at most one is the best.
+    assert {0, 1} <= measured
+    costs = [t.cost["total"] for t in r.top]
+    assert costs == sorted(costs) and r.winner is not None

@@ -49,3 +49,16 @@ def test_costs_that_round_alike_are_shown_apart():
     w = Standing("search_center", 0.05712, 0.0, 0.015, 1.0)
     (note,) = judge("center", 0.0, w, None, shipped, 500, "x").notes
     assert "better than the shipped search_center (0.0571 < 0.0572)" in note
+
+
+def test_costs_equal_to_six_decimals_are_as_good_as_each_other():
+    # The shipped stroke re-solved from its own parameters: its cost differs in the 8th digit.
+    shipped = Standing("search_right", 0.0791234567, -0.6, 0.03, 1.0)
+    for off in (-3e-8, 3e-8):
+        w = Standing("search_right", shipped.cost + off, -0.6, 0.03, 1.0)
+        v = judge("right", -0.6, w, None, shipped, 300, "x")
+        assert v.notes == ("as good as the shipped search_right (cost 0.079123)",)
+        assert not v.advice
+    w = Standing("search_right", shipped.cost + 2e-6, -0.6, 0.03, 1.0)
+    v = judge("right", -0.6, w, None, shipped, 300, "x")
+    assert "is better for this target (0.07912 < 0.07913)" in v.notes[0] and v.advice
