@@ -23,8 +23,17 @@ from batter.base.numbers import decimal_float, decimal_int
 EXIT_USAGE = 2
 
 
+NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf(?:inity)?|nan)$", re.I)
+"""What argparse takes for a negative number rather than an option: its own pattern misses
+exponents and infinities, so ``--target -1e-300`` or ``--seed -inf`` would read as an option."""
+
+
 class ArgumentParser(argparse.ArgumentParser):
     """argparse, but a bad argument is one line on stderr (no usage block) and exit code 2."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         print(f"{self.prog}: error: {one_line(message)}", file=sys.stderr)

@@ -355,6 +355,27 @@ def test_an_argument_error_is_one_line_too(capsys):
     assert len(capsys.readouterr().err) < 300
 
 
+@pytest.mark.parametrize("value", ["-1e-300", "-2E+3", "-.5e1", "-inf", "-Infinity", "-nan", "-7"])
+def test_a_negative_number_in_any_spelling_is_a_value_not_an_option(value):
+    from batter.base.cli import ArgumentParser
+
+    ap = ArgumentParser(prog="p")
+    ap.add_argument("--target")
+    ap.add_argument("--seeds")
+    assert ap.parse_args(["--target", value, "--seeds", "1"]).target == value
+
+
+def test_a_word_after_a_dash_is_still_an_option(capsys):
+    from batter.base.cli import ArgumentParser
+
+    ap = ArgumentParser(prog="p")
+    ap.add_argument("--target")
+    for bad in (["--target", "-x"], ["--target", "-e5"], ["--target", "-1e"]):
+        with pytest.raises(SystemExit, match="2"):
+            ap.parse_args(bad)
+        assert "expected one argument" in capsys.readouterr().err
+
+
 def test_help_into_a_closed_stdout_is_an_error():
     r = subprocess.run(
         [*PLAY, "--help"],
