@@ -23,6 +23,7 @@ import optuna
 
 from batter.base.atomic import check_apart, staged_folder, write_json
 from batter.base.cli import ArgumentParser, positive_int, run, seed_int
+from batter.base.drawings import Drawings
 from batter.base.errors import BatterError
 from batter.base.reading import read_json
 from batter.strokes.table import StrokeTable, load, save
@@ -464,7 +465,9 @@ def write_run(
         staged = RunFolder(stage)
         written = write_outputs(cfg, result, verdict, staged)
         if result.winner is not None:
-            draw_fan(
+            drawings = Drawings()
+            drawings.add(
+                draw_fan,
                 fan_data(
                     [result.winner.name], result.top_results[:1], targets=[cfg.target_y], winner=0
                 ),
@@ -475,7 +478,7 @@ def write_run(
             written.append(staged.winner_paths)
             assert baselines is not None
             written.extend(save_artifacts(cfg, result, baselines, staged))
-            written.append(build_search_report(stage, live=job.folder.root))
+            written.append(build_search_report(stage, live=job.folder.root, drawings=drawings))
     return [job.folder.root / p.relative_to(stage) for p in written]
 
 

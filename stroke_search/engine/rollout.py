@@ -270,6 +270,9 @@ class RolloutEngine:
             ]
             try:
                 counts = [f.result() for f in lanes]
+                # Joined, not left to end on their own: a report forks its figure drawers
+                # only in a process with no other thread (``Drawings``).
+                pool.shutdown(wait=True)
             except BaseException:
                 # A stop (Ctrl-C, SIGTERM) or a lane's error: every lane ends at its next
                 # chunk, and none is left running on this engine's MjData when the error

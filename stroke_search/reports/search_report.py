@@ -26,6 +26,7 @@ from matplotlib.collections import LineCollection
 from optuna.trial import FrozenTrial, TrialState
 
 from batter.base.atomic import save_figure
+from batter.base.drawings import Drawings
 from batter.base.errors import BatterError
 from batter.base.htmlpage import write_page
 from batter.strokes.table import StrokeTable, load
@@ -981,6 +982,7 @@ def baseline_html(
     v: Verdict | None,
     target_y: float,
     out: Path,
+    drawings: Drawings,
 ) -> str:
     hand, shipped, rest = _baselines(baseline, v, target_y)
     entries = [(f"winner: {winner[0]}", winner[1])]
@@ -988,7 +990,8 @@ def baseline_html(
         entries.append((f"hand-tuned: {hand[0]}", hand[1]))
     if shipped is not None:
         entries.append((f"shipped: {shipped[0]}", shipped[1]))
-    draw_fan(
+    drawings.add(
+        draw_fan,
         fan_data(
             [n for n, _ in entries],
             [r for _, r in entries],
@@ -1041,15 +1044,20 @@ def baseline_html(
 
 
 def build_search_report(
-    run_dir: Path, live: Path | None = None, report: Path | None = None
+    run_dir: Path,
+    live: Path | None = None,
+    report: Path | None = None,
+    drawings: Drawings | None = None,
 ) -> Path:
     """Write ``run_dir/report/index.html`` and its PNGs from what the run folder holds.
 
     ``live`` is the run folder the study and its settings live in, when ``run_dir`` is where
     a search stages its outputs before they all move there at once (default ``run_dir``);
     ``report`` is where the page and its figures go (default ``run_dir/report``), staged too
-    by ``batter-report``. The page links the run's files as ``../``, from ``report/``."""
+    by ``batter-report``; ``drawings`` holds figures of the run's to draw with the page's.
+    The page links the run's files as ``../``, from ``report/``."""
     t0 = time.perf_counter()
+    drawings = drawings if drawings is not None else Drawings()
     folder = RunFolder(Path(run_dir))
     home = RunFolder(Path(live)) if live is not None else folder
     summary = folder.read_summary()
@@ -1084,7 +1092,8 @@ def build_search_report(
             )
         names = [n for n, _ in top]
         results = [r for _, r in top]
-        draw_fan(
+        drawings.add(
+            draw_fan,
             fan_data(names, results, max_paths=24, targets=[target_y] * len(names), winner=0),
             out / "fan.png",
             f"the winner and the next-best candidates from above, {results[0].n} rollouts each",
@@ -1095,8 +1104,10 @@ def build_search_report(
             "<a href='../winner_paths.png'>The winner's paths alone</a>.</p>"
             "<img src='fan.png' alt='ball-path fan'>"
         )
-        draw_crossings(
-            crossing_data(names, results, [target_y] * len(names), winner=0), out / "crossings.png"
+        drawings.add(
+            draw_crossings,
+            crossing_data(names, results, [target_y] * len(names), winner=0),
+            out / "crossings.png",
         )
         parts.append(
             "<h2>Crossing y at each goalie line and the goal line</h2>"
@@ -1105,8 +1116,11 @@ def build_search_report(
         parts.append(candidates_html(top, tables, by_number, cfg.rollouts, target_y))
         if study is not None and tables:
             ordered = [tables[n] for n in names if n in tables]
-            draw_remeasure(
-                remeasure_data(ordered, trials, cfg.rollouts), out / "remeasure.png", cfg.rest
+            drawings.add(
+                draw_remeasure,
+                remeasure_data(ordered, trials, cfg.rollouts),
+                out / "remeasure.png",
+                cfg.rest,
             )
             parts.append(
                 "<h3>Lucky winners</h3><p>A candidate whose cost rises much when measured again was "
@@ -1114,17 +1128,19 @@ def build_search_report(
                 "<img src='remeasure.png' alt='search cost against the cost measured again'>"
             )
         if baseline:
-            parts.append(baseline_html(top[0], baseline, verdict, target_y, out))
+            parts.append(baseline_html(top[0], baseline, verdict, target_y, out, drawings))
     if study is not None and history is not None:
         imp = importance_data(study)
-        draw_importances(imp, out / "importances.png")
+        drawings.add(draw_importances, imp, out / "importances.png")
         marked = [
             t.provenance["trial"]
             for n in [n for n, _ in top]
             if (t := tables.get(n)) is not None and isinstance(t.provenance.get("trial"), int)
         ]
-        draw_history(history, out / "history.png", cfg.rollouts, cfg.rest, tuple(marked))
-        draw_parallel(parallel_data(trials, marked), out / "parallel.png")
+        drawings.add(
+            draw_history, history, out / "history.png", cfg.rollouts, cfg.rest, tuple(marked)
+        )
+        drawings.add(draw_parallel, parallel_data(trials, marked), out / "parallel.png")
         reasons = _html_table(
             ["why the trial stopped", "trials", "for example"],
             [
@@ -1145,8 +1161,14 @@ def build_search_report(
             + caveat
             + "<img src='importances.png' alt='parameter importances'>"
         )
-    if folder.film.is_file():
-        parts.append(_filmstrip(folder, out, tables.get(top[0][0]) if top else None))
+    # The filmstrip renders with GL here while the other figures are drawn beside it.
+    film = drawings.run(
+        (lambda: _filmstrip(folder, out, tables.get(top[0][0]) if top else None))
+        if folder.film.is_file()
+        else None
+    )
+    if film is not None:
+        parts.append(film)
     files = [
         ("../summary.json", "summary.json"),
         ("../config.json", "config.json"),
