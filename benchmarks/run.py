@@ -27,7 +27,7 @@ from batter.world import tx90l
 from batter.world.game import Game
 from batter.world.interface import HoldPose
 from batter.world.levels import get_level
-from batter.world.model import BALL_START, SceneIndex, load_model
+from batter.world.model import BALL_START, GOAL_LINE_X, SceneIndex, load_model
 
 
 def emit(name: str, value: float, unit: str) -> None:
@@ -229,6 +229,69 @@ def bench_engine() -> None:
     emit("engine_batch_ahead_vs_round_reach", t1 / t_round, "ratio")
 
 
+def bench_ball_step() -> None:
+    """What a larger step in the ball-only model does to the crossings: the hand-over states of
+    24 random strokes of the search's space x 16 rollouts (``default``), each ball carried on
+    alone to the goal line at 0.5, 1, 2 and 4 ms; the goal-line y and time against 0.5 ms."""
+    from stroke_search.engine import ball_referee
+    from stroke_search.engine.measure import programs
+    from stroke_search.engine.noise import get_preset
+    from stroke_search.engine.rollout import RolloutEngine
+    from stroke_search.engine.scenes import ball_only_model
+    from stroke_search.loop.candidates import random_strokes
+
+    specs = random_strokes(24, 0)
+    states: list[tuple[np.ndarray, np.ndarray]] = []
+    handoff = ball_referee.BallReferee.handoff
+
+    def grab(
+        self: ball_referee.BallReferee, rows: np.ndarray, last: np.ndarray, qa: int, va: int
+    ) -> None:
+        states.extend((row[qa : qa + 7].copy(), row[va : va + 6].copy()) for row in last)
+        handoff(self, rows, last, qa, va)
+
+    eng = RolloutEngine(rest=specs[0].waypoints["postrecovery"], lanes=False)
+    ball_referee.BallReferee.handoff = grab  # type: ignore[method-assign]
+    try:
+        eng.run(
+            programs(specs),
+            eng.perturbations(16, get_preset("default"), 0),
+            [s.swing_start for s in specs],
+        )
+    finally:
+        ball_referee.BallReferee.handoff = handoff  # type: ignore[method-assign]
+
+    def carry(dt: float) -> np.ndarray:
+        m = ball_only_model(eng.contacts, dt, False)
+        d = mujoco.MjData(m)
+        out = np.full((len(states), 2), np.nan)
+        for k, (q, v) in enumerate(states):
+            mujoco.mj_resetData(m, d)
+            d.qpos[:7], d.qvel[:6] = q, v
+            prev = d.qpos[:3].copy()
+            for step in range(round(3.0 / dt)):
+                mujoco.mj_step(m, d)
+                x = d.qpos[:3]
+                if prev[0] < GOAL_LINE_X <= x[0]:
+                    f = (GOAL_LINE_X - prev[0]) / (x[0] - prev[0])
+                    out[k] = ((step + f) * dt, prev[1] + f * (x[1] - prev[1]))
+                    break
+                prev = x.copy()
+        return out
+
+    ref = carry(0.0005)
+    emit("ball_step_balls_reaching_the_goal_line", float(np.isfinite(ref[:, 0]).sum()), "balls")
+    for dt in (0.001, 0.002, 0.004):
+        got = carry(dt)
+        ok = np.isfinite(got[:, 0]) & np.isfinite(ref[:, 0])
+        dy = np.abs(got[ok, 1] - ref[ok, 1])
+        dtt = np.abs(got[ok, 0] - ref[ok, 0])
+        tag = f"ball_step_{dt * 1000:g}ms_vs_0.5ms"
+        emit(f"{tag}_goal_y_p95", float(np.percentile(dy, 95)) * 1000, "mm")
+        emit(f"{tag}_goal_y_max", float(dy.max()) * 1000, "mm")
+        emit(f"{tag}_goal_time_max", float(dtt.max()) * 1000, "ms")
+
+
 def bench_search() -> None:
     emit("mj_step_rate", mj_step_rate(), "steps/s")
     seconds, _, _, steps = _search(500, 32)
@@ -380,6 +443,7 @@ BENCHES: dict[str, Callable[[], None]] = {
     "ik": bench_ik,
     "report": bench_report,
     "search": bench_search,
+    "ballstep": bench_ball_step,
     "challenges": bench_challenges,
     "pruning": bench_pruning,
     "budget": bench_budget,
