@@ -38,6 +38,7 @@ from stroke_search.loop.run_folder import RUN_ENTRIES, ResumeConflict, RunFolder
 from stroke_search.loop.search import (
     SearchResult,
     run_search,
+    search_world,
     warm_start_params,
     with_verdict,
     write_outputs,
@@ -487,11 +488,25 @@ def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Base
     assert result.winner is not None
     w = result.winner
     b = measure_baselines(
-        cfg.target, cfg.target_y, cfg.noise, w.rollouts, cfg.seed + 1, result.play_engine
+        cfg.target,
+        cfg.target_y,
+        cfg.noise,
+        w.rollouts,
+        cfg.seed + 1,
+        result.play_engine,
+        search_world(cfg),
     )
     hand = next(standing(n, r, cfg.target_y) for n, r in b.hand if n == b.hand_nearest)
     shipped = standing(*b.shipped, cfg.target_y) if b.shipped else None
-    hint = f"{shipped_dir(cfg.noise)}/{b.shipped[0]}.json" if b.shipped else "TABLE"
+    hint: str | None = "TABLE"
+    if b.shipped:
+        path = Path(shipped_dir(cfg.noise)) / f"{b.shipped[0]}.json"
+        # A search that began from the shipped stroke is not told to begin from it.
+        try:
+            began = any(p == warm_start_params(load(path)) for p in cfg.warm_start)
+        except BatterError:  # a table that records no search parameters began nothing
+            began = False
+        hint = None if began else str(path)
     verdict = judge(
         cfg.target,
         cfg.target_y,
@@ -580,7 +595,12 @@ def finish_set(
         for w in winners:
             save(w, staged.strokes / f"{w.name}.json")
         staged_page = build_set_report(
-            root.root, staged.strokes, noise, report=staged.report, shown=root.strokes
+            root.root,
+            staged.strokes,
+            noise,
+            report=staged.report,
+            shown=root.strokes,
+            world=search_world(outcomes[0][0].cfg),
         )
         page = root.root / staged_page.relative_to(stage)
     if not quiet:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from batter.strokes.table import StrokeTable, default_dir, load_dir
 from batter.world.challenges import CHALLENGES
+from batter.world.physics import WorldPhysics
 from stroke_search.engine.measure import measure
 from stroke_search.engine.outcomes import RolloutResult
 from stroke_search.engine.rollout import RolloutEngine
@@ -39,11 +40,22 @@ def nearest(tables: list[StrokeTable], target_y: float, name: str | None = None)
 
 
 def measure_baselines(
-    target: str, target_y: float, noise: str, rollouts: int, seed: int, engine: RolloutEngine
+    target: str,
+    target_y: float,
+    noise: str,
+    rollouts: int,
+    seed: int,
+    engine: RolloutEngine,
+    world: WorldPhysics | None = None,
 ) -> Baselines:
-    """``engine`` rolls out from the pose the robot waits in (the shipped strokes' rest)."""
+    """``engine`` rolls out from the pose the robot waits in (the shipped strokes' rest), in
+    the calibrated ``world`` the winner was measured in, if any, and so does the hand-tuned
+    strokes' engine: the same draws about the same physics."""
     hand_tables = load_dir(HAND_DIR)
-    _, hand_results = measure(hand_engine(noise), hand_specs(), noise, rollouts, seed)
+    contacts = world.contacts if world is not None else None
+    _, hand_results = measure(
+        hand_engine(noise, contacts), hand_specs(), noise, rollouts, seed, world=world
+    )
     hand = [(s.name, r) for s, r in zip(hand_specs(), hand_results, strict=True)]
     near = nearest(hand_tables, target_y).name
     shipped = None
@@ -54,6 +66,6 @@ def measure_baselines(
     if tables:
         t = nearest(tables, target_y, f"search_{target}")
         spec = t.stroke()
-        _, (r,) = measure(engine, [spec], noise, rollouts, seed)
+        _, (r,) = measure(engine, [spec], noise, rollouts, seed, world=world)
         shipped = (t.name, r)
     return Baselines(hand, near, shipped)

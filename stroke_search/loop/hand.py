@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from batter.strokes.table import DEFAULT_DIR, Stroke
 from batter.world import tx90l
+from batter.world.contacts import ContactParams
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.loop.hand_tuned import FRAMES, HAND_TUNED, hand_waypoints
@@ -17,10 +18,10 @@ from stroke_search.loop.hand_tuned import FRAMES, HAND_TUNED, hand_waypoints
 HAND_DIR = DEFAULT_DIR / "hand"
 
 
-def hand_engine(noise: str = "default") -> RolloutEngine:
+def hand_engine(noise: str = "default", contacts: ContactParams | None = None) -> RolloutEngine:
     """Rollouts from the report's rest pose, where its strokes start, able to roll them out
-    under the noise preset ``noise``."""
-    return RolloutEngine(rest=tx90l.HOME, ground=get_preset(noise).has_ground)
+    under the noise preset ``noise``, with ``contacts`` (a calibrated world's; ours if None)."""
+    return RolloutEngine(contacts=contacts, rest=tx90l.HOME, ground=get_preset(noise).has_ground)
 
 
 def hand_specs() -> list[Stroke]:

@@ -107,10 +107,10 @@ def judge(
     hand: Standing | None,
     shipped: Standing | None,
     trials: int,
-    warm_hint: str,
+    warm_hint: str | None,
 ) -> Verdict:
     """The verdict on ``winner``; ``warm_hint`` is a table or folder to suggest warm-starting
-    from."""
+    from, None if the search began from the best one known."""
     problems, notes = [], []
     if not math.isfinite(winner.goal_y):
         problems.append("no rollout reached the goal line")
@@ -142,7 +142,9 @@ def judge(
             notes.append(f"better than the shipped {shipped.name} ({w} < {s})")
     advice = ""
     if problems or behind:
-        advice = f"try more trials (--trials {max(2 * trials, 500)}) or --warm-start {warm_hint}"
+        advice = f"try more trials (--trials {max(2 * trials, 500)})" + (
+            f" or --warm-start {warm_hint}" if warm_hint else ""
+        )
     return Verdict(target, target_y, winner, hand, shipped, tuple(problems), tuple(notes), advice)
 
 

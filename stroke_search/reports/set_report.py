@@ -19,6 +19,7 @@ from batter.base.atomic import write_json
 from batter.base.errors import BatterError
 from batter.base.htmlpage import write_page
 from batter.strokes.table import StrokeTable, load_dir
+from batter.world.physics import WorldPhysics
 from stroke_search.engine.measure import measure
 from stroke_search.engine.noise import get_preset
 from stroke_search.engine.outcomes import RolloutResult
@@ -27,6 +28,7 @@ from stroke_search.loop.baselines import shipped_dir
 from stroke_search.loop.config import read_config
 from stroke_search.loop.hand import HAND_DIR
 from stroke_search.loop.run_folder import RunFolder
+from stroke_search.loop.search import search_world
 from stroke_search.loop.verdict import standing
 from stroke_search.reports.figures import crossing_data, draw_crossings, draw_fan, fan_data
 
@@ -58,14 +60,21 @@ class SetRow:
 
 
 def measure_sets(
-    sets: list[tuple[str, list[StrokeTable]]], noise: str, rollouts: int, seed: int
+    sets: list[tuple[str, list[StrokeTable]]],
+    noise: str,
+    rollouts: int,
+    seed: int,
+    world: WorldPhysics | None = None,
 ) -> list[tuple[str, list[StrokeTable], list[RolloutResult]]]:
+    """Every set's strokes under the same draws, in the calibrated ``world`` if one is given
+    (a set searched with ``--physics``), else in ours."""
     out = []
+    contacts = world.contacts if world is not None else None
     for name, tables in sets:
         rest = tables[0].pose("postrecovery")
         specs = [t.stroke() for t in tables]
-        engine = RolloutEngine(rest=rest, ground=get_preset(noise).has_ground)
-        out.append((name, tables, measure(engine, specs, noise, rollouts, seed)[1]))
+        engine = RolloutEngine(contacts=contacts, rest=rest, ground=get_preset(noise).has_ground)
+        out.append((name, tables, measure(engine, specs, noise, rollouts, seed, world=world)[1]))
     return out
 
 
@@ -216,11 +225,13 @@ def build_comparison(
     intro: str,
     verdicts: str = "",
     footer: str = "",
+    world: WorldPhysics | None = None,
 ) -> Path:
-    """Write ``out/index.html``: every stroke of every set under the same draws, a fan of each
-    set from above, the first set's crossing histograms, and a table of them all."""
+    """Write ``out/index.html``: every stroke of every set under the same draws (in the
+    calibrated ``world``, if given), a fan of each set from above, the first set's crossing
+    histograms, and a table of them all."""
     loaded = [(name, load_dir(d)) for name, d in sets]
-    measured = measure_sets(loaded, noise, REPORT_ROLLOUTS, REPORT_SEED)
+    measured = measure_sets(loaded, noise, REPORT_ROLLOUTS, REPORT_SEED, world)
     out.mkdir(parents=True, exist_ok=True)
     figs = []
     for k, (name, tables, results) in enumerate(measured):
@@ -254,7 +265,11 @@ def build_comparison(
         "the same draws for all, each set from its own rest pose (the searched strokes from "
         "READY, where the robot waits; the hand-tuned from HOME, the report's rest pose). "
         "Costs are against each stroke's own target; σ is the standard deviation of the "
-        "goal-line crossing y; setup is the time from the decision to the swing.</p>"
+        "goal-line crossing y; setup is the time from the decision to the swing. These draws "
+        f"(seed {REPORT_SEED}) are the report's own, the same for every set, so a stroke's "
+        "cost here differs a little from its verdict's, measured under its search's draws."
+        + (" All in the calibrated world the set was searched in." if world is not None else "")
+        + "</p>"
         + summaries_html(set_summaries(rows))
         + "<h2>Every stroke</h2>"
         + rows_html(rows)
@@ -280,11 +295,13 @@ def build_set_report(
     noise: str,
     report: Path | None = None,
     shown: Path | None = None,
+    world: WorldPhysics | None = None,
 ) -> Path:
     """Write ``root/report/index.html`` (or ``report/index.html``): the set in ``strokes``
-    against the shipped set for ``noise`` and the hand-tuned set, and each target's verdict.
-    ``shown`` is where the page says the set is (default ``strokes``): a search stages the
-    set before moving it there."""
+    against the shipped set for ``noise`` and the hand-tuned set, and each target's verdict,
+    all in the calibrated ``world`` the set was searched in, if any. ``shown`` is where the
+    page says the set is (default ``strokes``): a search stages the set before moving it
+    there."""
     own = load_dir(strokes)
     q = html.escape(str(shown or strokes))
     return build_comparison(
@@ -297,20 +314,22 @@ def build_set_report(
         _verdicts(root, [t.name for t in own]),
         f"<p>Play it: <code>batter-play --level hard --strokes {q}</code>; over many games: "
         f"<code>batter-play --level hard --seeds 0:20 --strokes {q}</code>.</p>",
+        world,
     )
 
 
 def rebuild_set_report(root: Path, report: Path | None = None) -> Path:
     """``batter-report`` on a set's folder; the page into ``report`` (default
     ``root/report``)."""
-    noise = "default"
+    noise, world = "default", None
     for config in sorted(root.glob("*/config.json")):
         try:
-            noise = read_config(config).noise
-            break
+            cfg = read_config(config)
         except BatterError:
             continue
-    return build_set_report(root, RunFolder(root).strokes, noise, report=report)
+        noise, world = cfg.noise, search_world(cfg)
+        break
+    return build_set_report(root, RunFolder(root).strokes, noise, report=report, world=world)
 
 
 def build_shipped_report(out: Path, noise: str = "default") -> Path:

@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import optuna
 import pytest
 from helpers import TINY_SEARCH, physics_data, run_workers
@@ -555,3 +556,28 @@ def test_the_strokes_a_search_starts_from_are_measured_with_its_best(tmp_path):
     assert {0, 1} <= measured
     costs = [t.cost["total"] for t in r.top]
     assert costs == sorted(costs) and r.winner is not None
+
+
+@pytest.mark.slow
+def test_the_baselines_are_measured_in_the_calibrated_world_the_winner_was():
+    """Under --physics the hand-tuned and the shipped strokes are rolled out in the fitted
+    world, as the winner is: a dead bat slows their balls too."""
+    from batter.world.physics import PARAMETERS, WorldPhysics
+    from stroke_search.engine.rollout import RolloutEngine
+    from stroke_search.loop.baselines import measure_baselines
+    from stroke_search.loop.config import PLAY_REST, RESTS
+
+    dead = PARAMETERS["bat_restitution"].put(WorldPhysics(), 0.2)
+    ours = measure_baselines("center", 0.0, "default", 4, 1, RolloutEngine(rest=RESTS[PLAY_REST]))
+    there = measure_baselines(
+        "center",
+        0.0,
+        "default",
+        4,
+        1,
+        RolloutEngine(contacts=dead.contacts, rest=RESTS[PLAY_REST]),
+        dead,
+    )
+    for (_, a), (_, b) in [*zip(ours.hand, there.hand, strict=True), (ours.shipped, there.shipped)]:
+        # (1 + e) of the paddle's speed: 0.2 against 0.5 is a fifth slower off the bat.
+        assert np.nanmean(b.speed) < 0.9 * np.nanmean(a.speed)

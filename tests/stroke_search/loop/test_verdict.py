@@ -62,3 +62,9 @@ def test_costs_equal_to_six_decimals_are_as_good_as_each_other():
     w = Standing("search_right", shipped.cost + 2e-6, -0.6, 0.03, 1.0)
     v = judge("right", -0.6, w, None, shipped, 300, "x")
     assert "is better for this target (0.07912 < 0.07913)" in v.notes[0] and v.advice
+
+
+def test_a_search_that_began_from_the_shipped_stroke_is_not_told_to_begin_from_it():
+    w = Standing("search_left", 3.2, -0.45, 0.05, 0.52)
+    v = judge("left", 0.6, w, HAND, SHIPPED, 60, None)
+    assert v.advice == "try more trials (--trials 500)"
