@@ -61,7 +61,8 @@ def test_a_search_table_rests_where_the_robot_waits_and_mixes_with_the_shipped(t
     assert r.returncode == 0, r.stderr
     assert f"{tiny_run / 'strokes' / 'search_left.json'} replaces" in r.stdout
     # A tiny search's winner is rarely good enough; if its verdict said so, so does the game.
-    assert ("NOT good enough to play" in r.stdout) == (not said["playable"])
+    assert ("NOT good enough to play" in r.stderr) == (not said["playable"])
+    assert "NOT good enough" not in r.stdout
     assert "score:" in r.stdout
     # Alone, it plays as it is.
     r = subprocess.run(

@@ -225,6 +225,9 @@ def test_play_report_and_video(play_run):
     assert frame[:30].mean() < frame[60:].mean()  # the caption's dark band across the top
     page = (rep / "index.html").read_text()
     assert "score 100.00" not in page and "−0.0" not in page and "-0.0 " not in page
+    # The page names the folder it was moved into, not the one it was staged in.
+    assert f"Rebuild this page with <code>batter-report {rep}</code>" in page
+    assert ".staging" not in page
 
 
 @pytest.mark.slow

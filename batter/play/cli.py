@@ -251,8 +251,11 @@ def play(argv: list[str] | None = None) -> int:
         print(f"physics: {physics.path} (sha256 {physics.sha256[:12]})")
     if physics is not None and physics.caveat():
         print(f"{PROG}: note: {physics.caveat()}", file=sys.stderr)
+    for line in stroke_set.doubts:
+        # A warning, not chatter: on stderr, and said under --quiet too.
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
     if a.seeds is not None:
-        return play_seeds(a, spec, stroke_set.notes)
+        return play_seeds(a, spec, stroke_set.replaced)
     game, robot = new_game(spec)
     tables = robot.strokes
     hooks: list[Callable[[StepRecord], None]] = []
@@ -313,7 +316,7 @@ def play(argv: list[str] | None = None) -> int:
             progress_shown = True
 
     if not a.quiet:
-        for line in stroke_set.notes:
+        for line in stroke_set.replaced:
             print(f"strokes: {line}")
         print(
             f"level {level.name}, rules {level.rules}, seed {a.seed}, "
@@ -340,7 +343,7 @@ def play(argv: list[str] | None = None) -> int:
 
         with staged_folder(a.report) as stage:  # all of the report, or none of it
             recorder.save(stage, result)
-            page = a.report / build_play_report(stage).name
+            page = a.report / build_play_report(stage, shown=a.report).name
         if not a.quiet:
             print(f"wrote {page}")
     if video is not None and a.video is not None:

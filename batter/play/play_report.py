@@ -590,8 +590,11 @@ def load_steps(out: Path) -> dict[str, np.ndarray]:
     return {k: z[k] for k in z.files}
 
 
-def build_play_report(out: Path) -> Path:
+def build_play_report(out: Path, shown: Path | None = None) -> Path:
+    """Write ``out/index.html`` from the game ``out`` holds; ``shown`` is the folder the page
+    names as its own (default ``out``): a game's report is staged before it moves there."""
     out = Path(out)
+    home = Path(shown) if shown is not None else out
     if not (out / "play.json").is_file():
         raise BatterError(f"{out} holds no game (play.json)")
     play: dict[str, Any] = json.loads((out / "play.json").read_text())
@@ -619,7 +622,7 @@ def build_play_report(out: Path) -> Path:
     body = f"""
 <p>Level <b>{play["level"]}</b>, rules <b>{play["rules"]}</b>, seed {play["seed"]}:
 <b>score {format_score(play["score"])}/100</b>, {play["goals"]} goals{", forfeited" if play["forfeited"] else ""};
-{len(play["shots"])} shots set up, {swung} swung. Rebuild this page with <code>batter-report {html.escape(str(out))}</code>.</p>
+{len(play["shots"])} shots set up, {swung} swung. Rebuild this page with <code>batter-report {html.escape(str(home))}</code>.</p>
 <h2>Balls</h2><table><tr><th>ball</th><th>outcome</th><th>spawned (s)</th><th>ended (s)</th></tr>{balls}</table>
 <h2>FSM states</h2><img src="timeline.png" alt="timeline">
 {_shots_html(shot_rows(play, t, z["centre_y"], z["ball"]))}

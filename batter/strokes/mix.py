@@ -39,11 +39,6 @@ class StrokeSet:
     """One line per table its own search judged not good enough to play (it still plays)."""
 
     @property
-    def notes(self) -> tuple[str, ...]:
-        """What a player should be told about the mix, one line each."""
-        return self.replaced + self.doubts
-
-    @property
     def tables(self) -> list[StrokeTable]:
         return [e.table for e in self.entries]
 

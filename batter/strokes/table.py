@@ -289,7 +289,9 @@ def _known(d: dict[str, Any], known: set[str], where: str) -> None:
 def _table(data: object) -> StrokeTable:
     """The table ``data`` (parsed JSON) describes, or _Bad saying what is wrong."""
     d = _object(data, "top level")
-    version = d.get("schema_version")
+    if "schema_version" not in d:
+        _fail(f"missing field 'schema_version' (this is version {SCHEMA_VERSION})")
+    version = d["schema_version"]
     if isinstance(version, bool) or version != SCHEMA_VERSION:
         _fail(f"schema_version {_show(version)}, expected {SCHEMA_VERSION}")
     for key in ("name", "waypoints", "frames", "crossings", "success_rate", "rollouts", "noise"):

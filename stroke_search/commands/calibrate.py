@@ -28,7 +28,7 @@ from batter.base.errors import BatterError
 from batter.base.reading import read_text
 from batter.play.observations import parse_observations, write_observations
 from batter.strokes.table import StrokeTable, load_dir
-from batter.world.physics import DEFAULT_PARAMS, PARAMETERS
+from batter.world.physics import DEFAULT_PARAMS, PARAMETERS, WorldPhysics
 
 if TYPE_CHECKING:
     from stroke_search.loop.calib_holdout import Summary
@@ -305,6 +305,13 @@ def synth_cmd(argv: list[str]) -> int:
         except argparse.ArgumentTypeError as e:
             raise BatterError(f"--set {item!r}: {e}") from None
     world = changed_world(changes)
+    ours = WorldPhysics()
+    for name, value in changes.items():
+        if PARAMETERS[name].get(world) == PARAMETERS[name].get(ours):
+            # Observations of our own world test nothing a calibration could find.
+            print(
+                f"{PROG}: note: --set {name}={value:g} is our own value: unchanged", file=sys.stderr
+            )
     tables = load_dir(a.strokes)
     if a.only:
         wanted = [n.strip() for n in a.only.split(",") if n.strip()]

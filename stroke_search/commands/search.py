@@ -414,7 +414,14 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
     if tty and not quiet:
         print(file=sys.stderr)
     counted = workers.counted(result.study)
-    if cfg.resume and not quiet:
+    if cfg.resume and result.counted_before >= cfg.trials:
+        # Said even under --quiet: nothing was searched, whatever --trials asked for.
+        print(
+            f"{PROG}: note: {label}study {cfg.study_name} already holds {result.counted_before} "
+            f"trials, --trials {cfg.trials}: none run; give a larger --trials to search on",
+            file=sys.stderr,
+        )
+    elif cfg.resume and not quiet:
         print(
             f"{label}study {cfg.study_name}: {counted} trials done "
             f"({counted - result.counted_before} by this run)",

@@ -336,9 +336,11 @@ def draw_history(
         from matplotlib.ticker import FuncFormatter
 
         ax.set_yscale("log")
-        plain = FuncFormatter(lambda v, _: f"{v:g}")
-        ax.yaxis.set_major_formatter(plain)
-        ax.yaxis.set_minor_formatter(plain)
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        # 7 and 9 times a power of ten sit too close to their neighbours to be read.
+        ax.yaxis.set_minor_formatter(
+            FuncFormatter(lambda v, _: f"{v:g}" if _mantissa(v) in (2, 3, 4, 5, 6, 8) else "")
+        )
     ax.set_ylabel("cost (m-equivalent; lower is better)")
     ax.set_title(
         f"Search history: cost of each trial as the search measured it ({rollouts} rollouts from "
@@ -363,6 +365,11 @@ def draw_history(
     save_figure(fig, path)
     plt.close(fig)
     return path
+
+
+def _mantissa(v: float) -> int:
+    """The leading digit of ``v`` > 0 (1 to 9)."""
+    return round(v / 10 ** math.floor(math.log10(v) + 1e-9)) if v > 0 else 0
 
 
 @dataclass(frozen=True)
@@ -818,13 +825,15 @@ def run_html(s: RunSummary, history: HistoryData | None, folder: RunFolder) -> s
     )
     return (
         f"<p>Target <b>{html.escape(cfg.target)}</b>: goal-line y {cfg.target_y:+.2f} m. "
-        f"{s.trials} trials: {s.complete} rolled out in full, {s.pruned} pruned, {s.failed} failed "
+        f"{s.trials} trials: {s.complete} rolled out in full, {s.pruned} pruned (by IK and the "
+        f"swing's checks before any rollout, or by the pruner), {s.failed} failed "
         f"(by reason: {why}). Each trial: {cfg.rollouts} rollouts under noise "
         f"<b>{html.escape(cfg.noise)}</b>; sampler {html.escape(cfg.sampler)}, pruner "
         f"{html.escape(cfg.pruner)}, seed {cfg.seed}; {warm}; {resumed}. "
         f"{s.seconds:.1f} s of search, {s.eval_seconds:.1f} s to measure the top again.</p>"
         f"<p><b>Rest poses.</b> The search started its strokes from <b>{cfg.rest.upper()}</b>; "
-        f"the best {min(cfg.top_k, s.complete)} were then measured again from "
+        f"the best {min(cfg.top_k, s.complete)}, and the trials it started from, were then "
+        "measured again from "
         f"<b>{s.measured_from.upper()}</b>, "
         "the pose the robot waits in, with "
         f"{cfg.rollouts if s.interrupted else max(cfg.eval_rollouts, cfg.rollouts)} fresh "

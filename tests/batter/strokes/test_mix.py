@@ -48,7 +48,7 @@ def test_a_table_its_search_judged_unplayable_plays_with_a_note(tmp_path):
     assert s.doubts == (
         f"{bad}: its search judged it NOT good enough to play (lands 1.05 m off its target)",
     )
-    assert s.notes == s.replaced + s.doubts and len(s.replaced) == 2
+    assert len(s.replaced) == 2
     assert not any(line.startswith(str(good)) for line in s.doubts)
     assert load_set([DEFAULT_DIR]).doubts == ()
 

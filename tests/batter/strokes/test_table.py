@@ -71,6 +71,7 @@ def test_a_killed_writers_temporary_is_not_a_table(tmp_path):
     [
         (lambda d: d.pop("crossings"), "missing field"),
         (lambda d: d.update(schema_version=99), "schema_version"),
+        (lambda d: d.clear(), "missing field 'schema_version'"),
         (lambda d: d["waypoints"]["prestroke"].__setitem__(1, 3.0), "outside"),
         (lambda d: d["waypoints"].__setitem__("poststroke", [0, 0]), "6 numbers"),
         (lambda d: d["frames"].__setitem__("stroke", 0), "positive integer"),

@@ -183,3 +183,15 @@ def test_a_play_report_whose_shot_names_no_stroke_is_refused(game, tmp_path):
     (tmp_path / "play.json").write_text(json.dumps(play))
     with pytest.raises(BatterError, match="names no stroke table"):
         convert(game / "trace.csv", tmp_path / "play.json", None)
+
+
+def test_synth_says_when_a_change_is_our_own_value(tmp_path, capsys):
+    ours = PARAMETERS["servo_gain"].get(WorldPhysics())
+    args = ["synth", "--strokes", str(DEFAULT_DIR), "--only", "search_center", "--shots", "1"]
+    assert (
+        calibrate_main([*args, "--out", str(tmp_path / "a.csv"), "--set", f"servo_gain={ours}"])
+        == 0
+    )
+    assert "servo_gain=1 is our own value: unchanged" in capsys.readouterr().err
+    assert calibrate_main([*args, "--out", str(tmp_path / "b.csv"), "--set", "servo_gain=0.7"]) == 0
+    assert "our own value" not in capsys.readouterr().err

@@ -114,6 +114,15 @@ def test_same_seed_same_trials_and_resume(tmp_path):
     )
     resumed = trial_params(a, name)
     assert len(resumed) == 12 and resumed[:8] == trial_params(b, name)
+    # A budget the study already holds runs nothing, and says so even when quiet.
+    again = ["--target", "left", "--trials", "5", "--rollouts", "4", "--batch", "4"]
+    r = subprocess.run(
+        search_cmd(*again, "--seed", "3", "--out", str(a), "--resume", "--quiet"),
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0 and "already holds 12 trials, --trials 5: none run" in r.stderr
+    assert len(trial_params(a, name)) == 12
     # Without --resume an existing study is an error, not a silent overwrite.
     r = subprocess.run(
         search_cmd("--target", "left", *TINY, "--seed", "3", "--out", str(a)),
