@@ -27,6 +27,7 @@ from batter.base.drawings import Drawings
 from batter.base.errors import BatterError
 from batter.base.reading import read_json
 from batter.strokes.table import StrokeTable, load, save
+from batter.world.challenges import CHALLENGES
 from batter.world.physics import read_physics
 from stroke_search.engine.rollout import RULES
 from stroke_search.loop import workers
@@ -576,6 +577,13 @@ def search(argv: list[str] | None) -> int:
         if failed:
             print(f"{PROG}: no stroke for {', '.join(failed)}; the set lacks them", file=sys.stderr)
             return 1
+    elif outcomes and outcomes[0][1].winner is not None and not (a.quiet or interrupted):
+        job = outcomes[0][0]
+        challenge = f" --challenge {job.cfg.noise}" if job.cfg.noise in CHALLENGES else ""
+        print(
+            f"play it in the shipped set: batter-play --level hard{challenge} --strokes "
+            f"{shipped_dir(job.cfg.noise)} {job.folder.strokes}"
+        )
     return 130 if interrupted else 0
 
 

@@ -56,7 +56,13 @@ def test_a_search_in_a_calibrated_world_says_so_and_records_it(tmp_path, capsys)
     out = tmp_path / "run"
     args = ["--target", "center", *TINY, "--trials", "4", "--physics", str(physics)]
     assert main([*args, "--out", str(out)]) == 0
-    assert f"physics: {physics} (sha256 {sha[:12]})" in capsys.readouterr().err
+    said = capsys.readouterr()
+    assert f"physics: {physics} (sha256 {sha[:12]})" in said.err
+    # Its last line says how to play it beside the shipped set.
+    assert said.out.strip().splitlines()[-1] == (
+        f"play it in the shipped set: batter-play --level hard --strokes {DEFAULT_DIR} "
+        f"{out / 'strokes'}"
+    )
     table = load(out / "strokes" / "search_center.json")
     assert table.provenance["physics"] == {"path": str(physics), "sha256": sha}
 
