@@ -28,7 +28,7 @@ from batter.base.errors import BatterError
 from batter.base.reading import read_json
 from batter.strokes.table import StrokeTable, load, save
 from batter.world.challenges import CHALLENGES
-from batter.world.physics import read_physics
+from batter.world.physics import WorldPhysics, read_physics
 from stroke_search.engine.rollout import RULES
 from stroke_search.loop import workers
 from stroke_search.loop.baselines import Baselines, measure_baselines, shipped_dir
@@ -39,7 +39,6 @@ from stroke_search.loop.run_folder import RUN_ENTRIES, ResumeConflict, RunFolder
 from stroke_search.loop.search import (
     SearchResult,
     run_search,
-    search_world,
     warm_start_params,
     with_verdict,
     write_outputs,
@@ -377,6 +376,8 @@ class Outcome:
     winner: StrokeTable | None
     verdict_lines: tuple[str, ...]
     interrupted: bool
+    world: WorldPhysics | None = None
+    """The calibrated world it searched in, as read when it began."""
 
 
 def search_one(job: Job, quiet: bool, label: str) -> Outcome:
@@ -451,14 +452,14 @@ def search_one(job: Job, quiet: bool, label: str) -> Outcome:
             f"{' - interrupted, kept what was done' if stopped else ''}"
         )
     if result.winner is None:
-        return Outcome(None, (), True)
+        return Outcome(None, (), True, result.world)
     lines = tuple(verdict.lines()) if verdict else ()
     for line in lines:
         print(f"{label}{line}")
     if not quiet:
         for p in written:
             print(f"{label}wrote {p}")
-    return Outcome(result.winner, lines, stopped)
+    return Outcome(result.winner, lines, stopped, result.world)
 
 
 def write_run(
@@ -502,7 +503,8 @@ def judge_winner(cfg: SearchConfig, result: SearchResult) -> tuple[Verdict, Base
         w.rollouts,
         cfg.seed + 1,
         result.play_engine,
-        search_world(cfg),
+        # As read when the search began: a file changed since must not cost the run its outputs.
+        result.world,
     )
     hand = next(standing(n, r, cfg.target_y) for n, r in b.hand if n == b.hand_nearest)
     shipped = standing(*b.shipped, cfg.target_y) if b.shipped else None
@@ -615,7 +617,7 @@ def finish_set(
             noise,
             report=staged.report,
             shown=root.strokes,
-            world=search_world(outcomes[0][0].cfg),
+            world=outcomes[0][1].world,
         )
         page = root.root / staged_page.relative_to(stage)
     if not quiet:

@@ -78,6 +78,8 @@ class SearchResult:
     """Top candidates left out because no rollout of theirs reached the goal or scored."""
     counted_before: int = 0
     """Trials complete or pruned in the study when this run began (trials): a resume's."""
+    world: WorldPhysics | None = None
+    """The calibrated world searched in (``--physics``), as read when the search began."""
 
 
 def warm_start_params(table: StrokeTable) -> dict[str, float]:
@@ -277,6 +279,7 @@ def run_search(
         play_engine,
         unplayable,
         counted_before,
+        world,
     )
 
 
@@ -294,6 +297,17 @@ def _evaluate(
     entry: the trial, its stroke, the rollouts it ran, and whether the pruner stopped it."""
     live = [(t, c.spec) for t, c in batch if c.spec is not None]
     parts: dict[int, list[RolloutResult]] = {t.number: [] for t, _ in live}
+    # A warm start is never pruned: it is a stroke known to play, measured again at the end
+    # with the best, and a few unlucky first rollouts must not drop it.
+    warm = (
+        set()
+        if isinstance(study.pruner, optuna.pruners.NopPruner)
+        else {
+            t.number
+            for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+            if WARM_START in t.system_attrs
+        }
+    )
     out: list[tuple[optuna.Trial, Stroke, RolloutResult, bool]] = []
     lo = 0
     for k, hi in enumerate(plan):
@@ -310,7 +324,7 @@ def _evaluate(
             report(trial, whole, lo, target_y, weights)
             if last:
                 out.append((trial, spec, whole, False))
-            elif trial.should_prune():
+            elif trial.number not in warm and trial.should_prune():
                 out.append((trial, spec, whole, True))
             else:
                 going.append((trial, spec))
@@ -364,7 +378,12 @@ def _measure_top(
     done = sorted(complete, key=lambda t: t.value)[: cfg.top_k]  # type: ignore[arg-type, return-value]
     # A few lucky rollouts can push a warm start out of the top by the search's own cost.
     kept = {t.number for t in done}
-    done += [t for t in complete if WARM_START in t.system_attrs and t.number not in kept]
+    seen = [t.params for t in done]
+    for t in complete:
+        # Two workers that began at once may both have enqueued the same warm start.
+        if WARM_START in t.system_attrs and t.number not in kept and t.params not in seen:
+            done.append(t)
+            seen.append(t.params)
     if not done:
         return [], [], [], 0
     searched = [

@@ -126,16 +126,16 @@ def judge(
         problems.append(
             f"scores in {winner.success:.0%} of noisy rollouts (at least {MIN_SUCCESS:.0%} wanted)"
         )
-    if hand is not None and winner.cost > hand.cost:
+    if hand is not None and winner.cost > hand.cost and not same_cost(winner.cost, hand.cost):
         w, h = _apart(winner.cost, hand.cost)
         problems.append(f"costs more than the hand-tuned {hand.name} ({w} > {h})")
-    behind = False  # whether the shipped stroke is better, told apart at six decimals
+    behind = False  # whether the shipped stroke is better, beyond rounding
     if shipped is not None:
         w, s = _apart(winner.cost, shipped.cost)
-        behind = w != s and winner.cost > shipped.cost
-        if w == s:
+        behind = winner.cost > shipped.cost and not same_cost(winner.cost, shipped.cost)
+        if same_cost(winner.cost, shipped.cost):
             # The shipped stroke itself, re-solved from its parameters: equal but for rounding.
-            notes.append(f"as good as the shipped {shipped.name} (cost {s})")
+            notes.append(f"as good as the shipped {shipped.name} (cost {shipped.cost:.6f})")
         elif behind:
             notes.append(f"the shipped {shipped.name} is better for this target ({s} < {w})")
         else:
@@ -146,6 +146,16 @@ def judge(
             f" or --warm-start {warm_hint}" if warm_hint else ""
         )
     return Verdict(target, target_y, winner, hand, shipped, tuple(problems), tuple(notes), advice)
+
+
+SAME_COST = 5e-7
+"""Costs this close are one (1), half the sixth decimal they are shown to: a stroke re-solved
+from its own parameters differs from its table in the seventh digit or beyond, and a real
+improvement is thousands of times more."""
+
+
+def same_cost(a: float, b: float) -> bool:
+    return abs(a - b) <= SAME_COST
 
 
 def _apart(a: float, b: float) -> tuple[str, str]:

@@ -327,7 +327,16 @@ def rebuild_set_report(root: Path, report: Path | None = None) -> Path:
             cfg = read_config(config)
         except BatterError:
             continue
-        noise, world = cfg.noise, search_world(cfg)
+        noise = cfg.noise
+        try:
+            world = search_world(cfg)
+        except BatterError as e:
+            # The set's own report re-measures its strokes in the world they were searched in.
+            raise BatterError(
+                f"{root} was searched with --physics {cfg.physics}, which its report needs to "
+                f"measure the set again and which cannot be used now ({e}); rebuild it from "
+                "where the search ran, with that file as it was"
+            ) from None
         break
     return build_set_report(root, RunFolder(root).strokes, noise, report=report, world=world)
 

@@ -72,3 +72,43 @@ def test_with_another_thread_running_it_draws_here_in_order(tmp_path):
         stop.set()
         t.join()
     assert pids == {os.getpid()}
+
+
+def die_unless_in(path, pid):
+    """Dies like a process killed for memory unless it runs in process ``pid``."""
+    if os.getpid() != pid:
+        os._exit(9)
+    draw(path, 4)
+
+
+def record_stop_handlers(path):
+    import signal
+
+    from batter.base.atomic import write_text
+
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    default = signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    write_text(path, f"{os.getpid()} {ignored} {default}")
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core draws in one process")
+def test_a_drawing_process_that_dies_costs_only_time(tmp_path):
+    d = Drawings(2)
+    d.add(die_unless_in, tmp_path / "a.png", os.getpid())
+    d.add(die_unless_in, tmp_path / "b.png", os.getpid())
+    d.run()
+    # Both figures were drawn again here, whole.
+    for name in ("a.png", "b.png"):
+        assert int((tmp_path / f"{name}.pid").read_text()) == os.getpid()
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core draws in one process")
+def test_drawing_processes_leave_the_stops_to_the_command(tmp_path):
+    d = Drawings(2)
+    for k in range(2):
+        d.add(record_stop_handlers, tmp_path / f"{k}.txt")
+    d.run()
+    for k in range(2):
+        pid, ignored, default = (tmp_path / f"{k}.txt").read_text().split()
+        assert int(pid) != os.getpid() and ignored == "True" and default == "True"

@@ -596,3 +596,41 @@ def test_the_baselines_are_measured_in_the_calibrated_world_the_winner_was():
     for (_, a), (_, b) in [*zip(ours.hand, there.hand, strict=True), (ours.shipped, there.shipped)]:
         # (1 + e) of the paddle's speed: 0.2 against 0.5 is a fifth slower off the bat.
         assert np.nanmean(b.speed) < 0.9 * np.nanmean(a.speed)
+
+
+class _PruneAll(optuna.pruners.BasePruner):
+    def prune(self, study, trial):
+        return True
+
+
+@pytest.mark.slow
+def test_a_pruner_never_stops_the_stroke_the_search_started_from(tmp_path, monkeypatch):
+    import stroke_search.loop.search as search_mod
+
+    monkeypatch.setattr(search_mod, "make_pruner", lambda name: _PruneAll())
+    given = warm_start_params_of("center")
+    cfg = SearchConfig(
+        "center",
+        0.0,
+        trials=5,
+        rollouts=16,
+        batch=5,
+        top_k=1,
+        eval_rollouts=8,
+        out=tmp_path,
+        warm_start=(given,),
+        pruner="halving",
+    )
+    r = run_search(cfg)
+    states = {t.number: t.state.name for t in r.study.trials}
+    assert states[0] == "COMPLETE"
+    # Every other trial that was rolled out was stopped after its first stage.
+    rolled = [t for t in r.study.trials[1:] if "rollouts" in t.user_attrs]
+    assert rolled and all(t.state.name == "PRUNED" for t in rolled)
+    assert r.winner is not None and r.winner.provenance["trial"] == 0
+
+
+def warm_start_params_of(name):
+    from stroke_search.loop.search import warm_start_params
+
+    return warm_start_params(load(DEFAULT_DIR / f"search_{name}.json"))

@@ -68,3 +68,15 @@ def test_a_search_that_began_from_the_shipped_stroke_is_not_told_to_begin_from_i
     w = Standing("search_left", 3.2, -0.45, 0.05, 0.52)
     v = judge("left", 0.6, w, HAND, SHIPPED, 60, None)
     assert v.advice == "try more trials (--trials 500)"
+
+
+def test_costs_a_rounding_apart_are_as_good_as_each_other_wherever_the_rounding_falls():
+    # 2e-11 apart across a sixth-decimal rounding edge, and 9e-8 apart within one.
+    for a, b in ((0.07912349999, 0.07912350001), (0.0791234, 0.07912349)):
+        shipped = Standing("search_right", b, -0.6, 0.03, 1.0)
+        hand = Standing("hand_right", b, -0.7, 0.09, 1.0)
+        v = judge(
+            "right", -0.6, Standing("search_right", a, -0.6, 0.03, 1.0), hand, shipped, 300, "x"
+        )
+        assert v.notes == (f"as good as the shipped search_right (cost {b:.6f})",)
+        assert v.playable and not v.advice  # nor does it cost more than the hand-tuned one
