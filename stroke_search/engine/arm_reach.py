@@ -121,10 +121,7 @@ def behind(
     ahead = np.einsum("akgd,ad->akg", centres - ball[:, None, None, :2], u) + rbound
     left = np.arange(centres.shape[1])[None, :] >= first[:, None]
     front = np.where(left[:, :, None], ahead, -np.inf).max(axis=(1, 2))
-    slipping = slip(ball, BALL_RADIUS)
-    reversal = np.linalg.norm(slope, axis=1) * time_left
-    keeps_going = speed > 2.0 / 7.0 * slipping + reversal + AWAY_SPEED
-    return np.asarray((front + pad < 0.0) & keeps_going)
+    return np.asarray((front + pad < 0.0) & keeps_going(speed, ball, slope, time_left))
 
 
 def out_of_reach(
@@ -151,9 +148,19 @@ def out_of_reach(
     rel = ball[:, :3] - shoulder
     flat = np.maximum(np.linalg.norm(rel[:, :2], axis=1), 1e-9)
     away = (rel[:, :2] * ball[:, 7:9]).sum(axis=1) / flat
+    far = flat > future_reach + ALLOWANCE + 2.0 * gap + BALL_RADIUS + margin
+    return far & keeps_going(away, ball, slope, time_left)
+
+
+def keeps_going(
+    speed: np.ndarray, ball: np.ndarray, slope: np.ndarray, time_left: np.ndarray
+) -> np.ndarray:
+    """Whether each ball's ``speed`` (m/s) along a direction can never fall to zero before its
+    limit: more than what friction could still take from it and a slope take back in
+    ``time_left`` (s), with ``AWAY_SPEED`` to spare. ``ball`` and ``slope`` as for
+    ``out_of_reach``."""
     # The slip that friction can still turn into speed is the one the ball lands with, about
     # one radius below its centre.
     slipping = slip(ball, BALL_RADIUS)
     reversal = np.linalg.norm(slope, axis=1) * time_left
-    far = flat > future_reach + ALLOWANCE + 2.0 * gap + BALL_RADIUS + margin
-    return far & (away > 2.0 / 7.0 * slipping + reversal + AWAY_SPEED)
+    return np.asarray(speed > 2.0 / 7.0 * slipping + reversal + AWAY_SPEED)

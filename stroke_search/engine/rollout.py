@@ -415,32 +415,34 @@ class RolloutEngine:
                 gap[active], np.abs(arm - now_reach[prog[:, None], at]).max(axis=1)
             )
             end = out[:, -1]
+            ended = steps0 + n
+            ball_end = np.concatenate([end[:, qa : qa + 7], end[:, va : va + 6]], axis=1)
+            margin, tilt = margins[active % n_r], slope[active % n_r]
+            time_left = (tr.horizon[active] - ended) * m.opt.timestep
             beyond = np.linalg.norm(ball[:, -1] - SHOULDER, axis=-1) > REACH + BALL_RADIUS
             beyond |= self.program_reach & arm_reach.out_of_reach(
-                np.concatenate([end[:, qa : qa + 7], end[:, va : va + 6]], axis=1),
+                ball_end,
                 future_reach[prog, at[:, -1]],
                 gap[active],
                 SHOULDER,
-                margins[active % n_r],
-                slope[active % n_r],
-                (tr.horizon[active] - steps0 - n) * m.opt.timestep,
+                margin,
+                tilt,
+                time_left,
             )
             if self.directional:
-                ended = steps0 + n
-                behind = arm_reach.behind(
-                    np.concatenate([end[:, qa : qa + 7], end[:, va : va + 6]], axis=1),
+                beyond |= arm_reach.behind(
+                    ball_end,
                     centres[prog],
                     # The arm holds its program's last setpoint once the program has ended.
                     np.clip(ended // self.n_substeps - lag, 0, last[prog]),
                     rbound,
-                    arm_reach.ALLOWANCE + 2.0 * gap[active] + BALL_RADIUS + margins[active % n_r],
-                    slope[active % n_r],
-                    (tr.horizon[active] - ended) * m.opt.timestep,
+                    arm_reach.ALLOWANCE + 2.0 * gap[active] + BALL_RADIUS + margin,
+                    tilt,
+                    time_left,
                 )
-                beyond |= behind
             if self.ground:  # the ball-only model's gravity is the slope's: off the pad only
                 beyond &= ~ground.on_pad(ball[:, -1, :2])
-            late = steps0 + n >= tr.horizon[active]
+            late = ended >= tr.horizon[active]
             leave = beyond | tr.done[active] | late
             hand = leave & ~tr.done[active] & ~late
             tr.handoff(active[hand], out[hand, -1], qa, va)

@@ -32,6 +32,7 @@ from stroke_search.loop.pruning import make_pruner, stages
 from stroke_search.loop.remeasure import moved
 from stroke_search.loop.run_folder import RunFolder, RunSummary
 from stroke_search.loop.study import (
+    WARM_START,
     check_rules,
     checked_params,
     distributions,
@@ -41,9 +42,6 @@ from stroke_search.loop.study import (
 )
 from stroke_search.loop.targets import parse_target
 from stroke_search.loop.verdict import Verdict
-
-WARM_START = "fixed_params"
-"""The system attribute Optuna gives an enqueued trial: here, a warm start."""
 
 __all__ = [
     "SearchConfig",

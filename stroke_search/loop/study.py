@@ -21,6 +21,10 @@ SAMPLERS = ("tpe", "cmaes", "random")
 JOURNAL_NAME = "study.journal"
 
 
+WARM_START = "fixed_params"
+"""The system attribute Optuna gives an enqueued trial: here, a warm start (``--warm-start``)."""
+
+
 def distributions() -> dict[str, optuna.distributions.BaseDistribution]:
     d: dict[str, optuna.distributions.BaseDistribution] = {
         k: FloatDistribution(lo, hi) for k, (lo, hi) in RANGES.items()

@@ -126,14 +126,13 @@ def judge(
         problems.append(
             f"scores in {winner.success:.0%} of noisy rollouts (at least {MIN_SUCCESS:.0%} wanted)"
         )
-    if hand is not None and winner.cost > hand.cost and not same_cost(winner.cost, hand.cost):
+    if hand is not None and costs_more(winner.cost, hand.cost):
         w, h = _apart(winner.cost, hand.cost)
         problems.append(f"costs more than the hand-tuned {hand.name} ({w} > {h})")
-    behind = False  # whether the shipped stroke is better, beyond rounding
+    behind = shipped is not None and costs_more(winner.cost, shipped.cost)
     if shipped is not None:
         w, s = _apart(winner.cost, shipped.cost)
-        behind = winner.cost > shipped.cost and not same_cost(winner.cost, shipped.cost)
-        if same_cost(winner.cost, shipped.cost):
+        if abs(winner.cost - shipped.cost) <= SAME_COST:
             # The shipped stroke itself, re-solved from its parameters: equal but for rounding.
             notes.append(f"as good as the shipped {shipped.name} (cost {shipped.cost:.6f})")
         elif behind:
@@ -154,8 +153,9 @@ from its own parameters differs from its table in the seventh digit or beyond, a
 improvement is thousands of times more."""
 
 
-def same_cost(a: float, b: float) -> bool:
-    return abs(a - b) <= SAME_COST
+def costs_more(a: float, b: float) -> bool:
+    """Whether cost ``a`` is above ``b`` by more than rounding (``SAME_COST``)."""
+    return a - b > SAME_COST
 
 
 def _apart(a: float, b: float) -> tuple[str, str]:

@@ -36,7 +36,7 @@ from stroke_search.loop.candidates import FRAMES_RANGE, RANGES
 from stroke_search.loop.config import PLAY_REST
 from stroke_search.loop.cost import TERMS, CostWeights, stroke_cost
 from stroke_search.loop.run_folder import RunFolder, RunSummary
-from stroke_search.loop.study import open_storage, public_url
+from stroke_search.loop.study import WARM_START, open_storage, public_url
 from stroke_search.loop.verdict import Standing, Verdict
 from stroke_search.reports.artifacts import load_film, load_results
 from stroke_search.reports.figures import (
@@ -251,7 +251,7 @@ def history_data(trials: list[FrozenTrial]) -> HistoryData:
             stopped.append((t.number, float(partial)))
         else:
             pruned.append((t.number, kind))
-    warm = tuple(t.number for t in trials if "fixed_params" in t.system_attrs)
+    warm = tuple(t.number for t in trials if WARM_START in t.system_attrs)
     seen: set[tuple[object, object]] = set()
     joined = []
     for t in trials:

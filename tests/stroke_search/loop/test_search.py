@@ -549,23 +549,9 @@ def test_a_budget_of_one_trial_runs_the_warm_start_and_ends(tmp_path):
 def test_the_strokes_a_search_starts_from_are_measured_with_its_best(tmp_path):
     """A warm start outside the search's best by its own few rollouts is still measured again,
     so the winner is never worse, measured the same way, than a stroke the search was given."""
-    from stroke_search.loop.search import warm_start_params
-
-    given = [
-        warm_start_params(load(DEFAULT_DIR / f"search_{n}.json")) for n in ("center", "y+0.35")
-    ]
-    cfg = SearchConfig(
-        "center",
-        0.0,
-        trials=6,
-        rollouts=4,
-        batch=3,
-        top_k=1,
-        eval_rollouts=8,
-        out=tmp_path,
-        warm_start=tuple(given),
+    r = run_search(
+        warm_center_config(tmp_path, ("center", "y+0.35"), trials=6, rollouts=4, batch=3)
     )
-    r = run_search(cfg)
     measured = {t.provenance["trial"] for t in r.top}
     # Both warm starts (trials 0 and 1) reach the goal and score; at most one is the best.
     assert {0, 1} <= measured
@@ -608,18 +594,8 @@ def test_a_pruner_never_stops_the_stroke_the_search_started_from(tmp_path, monke
     import stroke_search.loop.search as search_mod
 
     monkeypatch.setattr(search_mod, "make_pruner", lambda name: _PruneAll())
-    given = warm_start_params_of("center")
-    cfg = SearchConfig(
-        "center",
-        0.0,
-        trials=5,
-        rollouts=16,
-        batch=5,
-        top_k=1,
-        eval_rollouts=8,
-        out=tmp_path,
-        warm_start=(given,),
-        pruner="halving",
+    cfg = warm_center_config(
+        tmp_path, ("center",), trials=5, rollouts=16, batch=5, pruner="halving"
     )
     r = run_search(cfg)
     states = {t.number: t.state.name for t in r.study.trials}
@@ -630,7 +606,12 @@ def test_a_pruner_never_stops_the_stroke_the_search_started_from(tmp_path, monke
     assert r.winner is not None and r.winner.provenance["trial"] == 0
 
 
-def warm_start_params_of(name):
+def warm_center_config(out, warm, **settings):
+    """A small search for the centre started from the shipped strokes for ``warm``, its best
+    one measured again with them."""
     from stroke_search.loop.search import warm_start_params
 
-    return warm_start_params(load(DEFAULT_DIR / f"search_{name}.json"))
+    given = tuple(warm_start_params(load(DEFAULT_DIR / f"search_{n}.json")) for n in warm)
+    return SearchConfig(
+        "center", 0.0, top_k=1, eval_rollouts=8, out=out, warm_start=given, **settings
+    )
