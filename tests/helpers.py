@@ -93,3 +93,14 @@ def physics_data(world: WorldPhysics, **extra: object) -> dict:
         "parameters": params,
         **extra,
     }
+
+
+def trial_params(out, name):
+    """(number, state, params) of every trial of study ``name`` in run folder ``out``'s journal."""
+    import optuna
+
+    storage = optuna.storages.JournalStorage(
+        optuna.storages.journal.JournalFileBackend(str(out / "study.journal"))
+    )
+    study = optuna.load_study(study_name=name, storage=storage)
+    return [(t.number, t.state.name, t.params) for t in study.trials]

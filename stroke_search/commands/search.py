@@ -46,6 +46,7 @@ from stroke_search.loop.search import (
 from stroke_search.loop.study import JOURNAL_NAME, open_storage, peek_study, sqlite_file
 from stroke_search.loop.targets import SET_TARGETS, parse_target, parse_targets
 from stroke_search.loop.verdict import Verdict, judge, standing
+from stroke_search.loop.warm_start import warm_tables
 from stroke_search.reports.artifacts import replay_qpos, save_film, save_results
 from stroke_search.reports.figures import draw_fan, fan_data
 from stroke_search.reports.search_report import build_search_report
@@ -170,25 +171,6 @@ def warm_sources(a: argparse.Namespace, noise: str) -> tuple[list[Path], bool]:
     return list(a.warm_start), True
 
 
-def warm_params_for(
-    name: str, sources: list[Path], notes: list[str], named: bool = True
-) -> tuple[dict[str, float], ...]:
-    """The parameters to try first for target ``name``; a directory the user ``named`` without
-    a table for the target gets a note."""
-    params = []
-    for src in sources:
-        if src.is_dir():
-            p = src / f"search_{name}.json"
-            if not p.is_file():
-                if named:
-                    notes.append(f"{name}: no {p.name} in {src} to warm-start from")
-                continue
-            params.append(warm_start_params(load(p)))
-        else:
-            params.append(warm_start_params(load(src)))
-    return tuple(params)
-
-
 @dataclass(frozen=True)
 class Job:
     """One target's search: its config and its run folder."""
@@ -269,7 +251,9 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
             batch=settings["batch"],
             rest=settings["rest"],
             pruner=settings["pruner"],
-            warm_start=warm_params_for(name, sources, notes, named),
+            warm_start=tuple(
+                warm_start_params(t) for t in warm_tables(name, y, sources, notes, named)
+            ),
             physics=str(a.physics) if physics is not None else None,
             physics_sha256=physics.sha256 if physics is not None else None,
         )

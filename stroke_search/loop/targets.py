@@ -12,9 +12,12 @@ TARGETS = {"left": 0.6, "center": 0.0, "right": -0.6}
 scoring box spans |y| < 1 and a ball touches a post beyond about 0.97."""
 MAX_TARGET = 0.9
 """Largest |y| a target may ask for (m)."""
-SET_TARGETS = ("left", "center", "right", "0.8", "0.35", "-0.35", "-0.8")
-"""The shipped set's targets: the three named ones, and four more that open more holes
-between and beside the goalies."""
+SET_TARGETS = ("left", "center", "right", "0.8", "0.35", "-0.35", "-0.8", "0.17", "-0.17")
+"""The shipped set's targets: the three named ones, and six more that open more holes between
+and beside the goalies. The two either side of the centre fill the widest gaps (0.35 m at the
+goal line) where the goalies leave no other path open for seconds: under ``--challenge all``
+on tuning seeds 300 to 419 they cut the balls left unplayed from 8 to 3 in 1200; two more at
++-0.5 changed no ball's outcome there."""
 
 
 def parse_target(text: str) -> tuple[str, float]:

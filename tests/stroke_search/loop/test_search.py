@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import optuna
 import pytest
-from helpers import TINY_SEARCH, physics_data, run_workers
+from helpers import TINY_SEARCH, physics_data, run_workers, trial_params
 
 from batter.strokes.table import DEFAULT_DIR, load, load_dir
 from stroke_search.commands.search import main
@@ -20,14 +20,6 @@ TINY = ["--trials", "8", "--rollouts", "4", "--batch", "4", "--warm-start", str(
 def search_cmd(*args):
     """The batter-search command line, run as a module of this interpreter."""
     return [sys.executable, "-m", "stroke_search", *args]
-
-
-def trial_params(out, name):
-    storage = optuna.storages.JournalStorage(
-        optuna.storages.journal.JournalFileBackend(str(out / "study.journal"))
-    )
-    study = optuna.load_study(study_name=name, storage=storage)
-    return [(t.number, t.state.name, t.params) for t in study.trials]
 
 
 @pytest.mark.slow
