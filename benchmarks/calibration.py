@@ -38,6 +38,7 @@ from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_file import physics_json, write_physics
 from stroke_search.loop.calib_fit import FitSettings
+from stroke_search.loop.calib_holdout import shot_errors, summarize
 from stroke_search.loop.calib_report import build_report
 from stroke_search.loop.calib_run import run_calibration, split_holdout
 from stroke_search.loop.synthetic import Camera, changed_world, launch_ratio, synthetic_shots
@@ -60,8 +61,9 @@ def worlds(out: Path, trials: int) -> None:
     tables = {t.name: t for t in load_dir(DEFAULT_DIR)}
     rows = [
         "| world | off the bat | camera | changed | fitted (± sigma) | held-out y error, ours -> "
-        "fitted | held-out time error, ours -> fitted | fit RMS, ours -> fitted | s |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "fitted | held-out time error, ours -> fitted | the true world's own: y, time | "
+        "fit RMS, ours -> fitted | s |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, (changes, rate, label) in WORLDS.items():
         world = changed_world(changes)
@@ -70,6 +72,12 @@ def worlds(out: Path, trials: int) -> None:
         held = split_holdout(shots, ",".join(HELD))
         r = run_calibration(shots, tables, DEFAULT_PARAMS, held, FitSettings(trials=trials))
         c, s = r.calibration, r.summary
+        # The floor: the changed world's own rollouts, drawn as the fit draws its worlds, cannot
+        # predict a shot closer than the shots scatter (a bounce's outcome jumps with a
+        # millimetre of where the ball sat).
+        every = WorldRollouts([tables[n] for n in sorted(FIT + HELD)], 4, 0.001, 0)
+        (own,) = every.predict([world])
+        floor = summarize([e for e in shot_errors(shots, set(held), own, own) if e.held_out])
         d = out / name
         write_physics(d / "physics.json", physics_json(c, list(r.errors), s, {"world": changes}))
         build_report(d / "report", c, shots, set(held), r.before, r.after, list(r.errors), s, label)
@@ -83,7 +91,9 @@ def worlds(out: Path, trials: int) -> None:
             f"| {label} | {ratio:.2f}x | {rate:.0f} Hz | {', '.join(changes)} | {fitted}; the other "
             f"{len(others)} within 2 sigma of ours: {within} | {s.y_before * 100:.1f} -> "
             f"{s.y_after * 100:.1f} cm (worst {s.y_worst_after * 100:.1f}) | {s.t_before:.3f} -> "
-            f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {c.nominal.rms_m * 100:.1f} -> "
+            f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {floor.y_after * 100:.1f} cm, "
+            f"{floor.t_after:.3f} s (worst {floor.t_worst_after:.3f}) | "
+            f"{c.nominal.rms_m * 100:.1f} -> "
             f"{c.fitted.rms_m * 100:.1f} cm | {c.seconds:.0f} |"
         )
         print(rows[-1], flush=True)

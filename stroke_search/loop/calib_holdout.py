@@ -2,9 +2,11 @@
 the world's rollouts of its stroke say, before (our world) and after calibration.
 
 An observed shot's goal-line crossing is read off its samples near the line: a straight line
-fitted to x(t) and y(t) over the samples within ``WINDOW`` of x = 3.25 (a ball there rolls
-straight at nearly constant speed), solved for x = 3.25. A shot with fewer than two such
-samples, or none within ``WINDOW`` past its last, has no observed crossing.
+fitted to x(t) and y(t) over the samples from ``APPROACH`` short of x = 3.25 to ``WINDOW``
+past it (a ball there rolls straight at nearly constant speed), solved for x = 3.25. A shot
+with fewer than two such samples, or whose last is more than ``WINDOW`` short of the line, has
+no observed crossing. Observations end where the ball enters the goal, so a camera at 10 Hz
+sees a ball of 5 m/s last up to half a metre short of the line: the reach is one such step.
 """
 
 from __future__ import annotations
@@ -20,18 +22,22 @@ from stroke_search.engine.world_paths import Prediction
 from stroke_search.loop.calib_problem import usable
 
 WINDOW = 0.6
-"""Samples within this distance of the goal line (m) make its observed crossing."""
+"""How far short of the goal line (m) a shot's last sample may be, and how far past it samples
+still count: one 10 Hz step of a fast ball."""
+APPROACH = 1.2
+"""Samples from this far short of the goal line (m) make its observed crossing: two such
+steps, so that a ball seen last just short of the reach still has two samples."""
 
 
 def observed_crossing(shot: Shot, x_line: float = GOAL_LINE_X) -> tuple[float, float]:
     """(time (s), y (m)) at which ``shot`` crosses x = ``x_line``; NaN if it cannot be read."""
     x = shot.position[:, 0]
-    near = np.abs(x - x_line) <= WINDOW
+    near = (x >= x_line - APPROACH) & (x <= x_line + WINDOW)
     # Only the approach: samples after the ball came back (a rebound) do not count.
     first_far = np.flatnonzero(x > x_line + WINDOW)
     if first_far.size:
         near[first_far[0] :] = False
-    if near.sum() < 2 or x[near].max() < x_line - WINDOW / 2:
+    if near.sum() < 2 or x[near].max() < x_line - WINDOW:
         return math.nan, math.nan
     t, xs, ys = shot.t[near], x[near], shot.position[near, 1]
     bx, ax = np.polyfit(t, xs, 1)

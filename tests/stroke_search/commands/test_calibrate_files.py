@@ -176,6 +176,17 @@ def test_observed_crossing_of_a_straight_roll():
     assert all(math.isnan(v) for v in observed_crossing(short))
 
 
+def test_observed_crossing_of_a_fast_ball_seen_at_10_hz_until_it_enters_the_goal():
+    """Observations end at the goal: a 5 m/s ball at 10 Hz is seen last up to 0.5 m short of
+    the line, and its crossing is still read; one seen last a metre short is not."""
+    t = np.arange(0.0, 0.84, 0.1)  # last sample at x = -1 + 5 * 0.8 = 3.0
+    pos = np.stack([-1 + 5.0 * t, 0.2 + 0.1 * t, np.full_like(t, 0.0775)], axis=1)
+    tc, yc = observed_crossing(Shot("a", "s", t, pos))
+    assert tc == pytest.approx(4.25 / 5.0) and yc == pytest.approx(0.2 + 0.1 * 4.25 / 5.0)
+    early = Shot("b", "s", t[:-2], pos[:-2])  # last at x = 2.0, 1.25 m short
+    assert all(math.isnan(v) for v in observed_crossing(early))
+
+
 def test_a_fit_uses_samples_up_to_the_first_past_the_goal_line():
     x = np.array([2.0, 3.0, 3.3, 3.6, 3.7])
     keep = usable(Shot("a", "s", np.arange(5.0), np.stack([x, 0 * x, 0 * x], axis=1)))
