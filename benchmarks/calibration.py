@@ -45,6 +45,9 @@ from stroke_search.loop.synthetic import Camera, changed_world, launch_ratio, sy
 
 FIT = ("search_center", "search_right", "search_y+0.35")
 HELD = ("search_y+0.80", "search_y-0.35", "search_y-0.80")
+DRAWS, JITTER = 4, 0.001
+"""Rollouts per stroke and world, and their ball placement spread (m): ``batter-calibrate``'s
+defaults, for the fit and for the true world's own prediction alike."""
 WORLDS = {
     "slow": ({"bat_restitution": 0.15, "servo_gain": 0.2}, 50.0, "a dead bat, a lagging servo"),
     "fast": ({"bat_restitution": 0.95}, 10.0, "the liveliest bat"),
@@ -70,14 +73,15 @@ def worlds(out: Path, trials: int) -> None:
         ratio = launch_ratio(world, [tables[n] for n in FIT + HELD])
         shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), 7)
         held = split_holdout(shots, ",".join(HELD))
-        r = run_calibration(shots, tables, DEFAULT_PARAMS, held, FitSettings(trials=trials))
+        settings = FitSettings(trials=trials)
+        r = run_calibration(shots, tables, DEFAULT_PARAMS, held, settings, DRAWS, JITTER)
         c, s = r.calibration, r.summary
-        # The floor: the changed world's own rollouts, drawn as the fit draws its worlds, cannot
+        # The bound: the changed world's own rollouts, drawn as the fit draws its worlds, cannot
         # predict a shot closer than the shots scatter (a bounce's outcome jumps with a
         # millimetre of where the ball sat).
-        every = WorldRollouts([tables[n] for n in sorted(FIT + HELD)], 4, 0.001, 0)
+        every = WorldRollouts([tables[n] for n in sorted(FIT + HELD)], DRAWS, JITTER, settings.seed)
         (own,) = every.predict([world])
-        floor = summarize([e for e in shot_errors(shots, set(held), own, own) if e.held_out])
+        truth = summarize([e for e in shot_errors(shots, set(held), own, own) if e.held_out])
         d = out / name
         write_physics(d / "physics.json", physics_json(c, list(r.errors), s, {"world": changes}))
         build_report(d / "report", c, shots, set(held), r.before, r.after, list(r.errors), s, label)
@@ -91,8 +95,8 @@ def worlds(out: Path, trials: int) -> None:
             f"| {label} | {ratio:.2f}x | {rate:.0f} Hz | {', '.join(changes)} | {fitted}; the other "
             f"{len(others)} within 2 sigma of ours: {within} | {s.y_before * 100:.1f} -> "
             f"{s.y_after * 100:.1f} cm (worst {s.y_worst_after * 100:.1f}) | {s.t_before:.3f} -> "
-            f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {floor.y_after * 100:.1f} cm, "
-            f"{floor.t_after:.3f} s (worst {floor.t_worst_after:.3f}) | "
+            f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {truth.y_after * 100:.1f} cm, "
+            f"{truth.t_after:.3f} s (worst {truth.t_worst_after:.3f}) | "
             f"{c.nominal.rms_m * 100:.1f} -> "
             f"{c.fitted.rms_m * 100:.1f} cm | {c.seconds:.0f} |"
         )

@@ -125,8 +125,9 @@ def parser() -> ArgumentParser:
         type=Path,
         action="append",
         metavar="TABLE|DIR",
-        help="a stroke table whose parameters a new study tries first, or a stroke directory "
-        "whose table for each target is (search_<target>.json); repeatable (default: the "
+        help="a stroke table whose parameters a new study tries first, or a stroke directory: "
+        "its table for each target (search_<target>.json, or one aimed at that y), else its "
+        "searched tables aimed nearest the target on either side; repeatable (default: the "
         "shipped set the search compares with; 'none' starts cold)",
     )
     ap.add_argument(

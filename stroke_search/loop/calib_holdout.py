@@ -2,11 +2,12 @@
 the world's rollouts of its stroke say, before (our world) and after calibration.
 
 An observed shot's goal-line crossing is read off its samples near the line: a straight line
-fitted to x(t) and y(t) over the samples from ``APPROACH`` short of x = 3.25 to ``WINDOW``
-past it (a ball there rolls straight at nearly constant speed), solved for x = 3.25. A shot
-with fewer than two such samples, or whose last is more than ``WINDOW`` short of the line, has
-no observed crossing. Observations end where the ball enters the goal, so a camera at 10 Hz
-sees a ball of 5 m/s last up to half a metre short of the line: the reach is one such step.
+fitted to x(t) and y(t) over the samples from ``APPROACH`` short of x = 3.25 to ``REACH`` past
+it (a ball there rolls straight at nearly constant speed), solved for x = 3.25. The camera loses
+a ball that scores in the goal, and one at 10 Hz sees a ball of 5 m/s last up to half a metre
+short of the line, so a shot's last sample may be short of it by up to one sample step at the
+fitted speed (and ``REACH`` at most): a shot seen to stop further short, one blocked at the
+last goalie's line, has no observed crossing, nor has one with fewer than two such samples.
 """
 
 from __future__ import annotations
@@ -21,28 +22,33 @@ from batter.world.model import GOAL_LINE_X
 from stroke_search.engine.world_paths import Prediction
 from stroke_search.loop.calib_problem import usable
 
-WINDOW = 0.6
-"""How far short of the goal line (m) a shot's last sample may be, and how far past it samples
-still count: one 10 Hz step of a fast ball."""
-APPROACH = 1.2
+REACH = 0.6
+"""How far short of the goal line (m) a shot's last sample may be at most (one 10 Hz step of a
+fast ball), and how far past it samples still count."""
+APPROACH = 2 * REACH
 """Samples from this far short of the goal line (m) make its observed crossing: two such
-steps, so that a ball seen last just short of the reach still has two samples."""
+steps, so that a ball seen last a step short still has two samples."""
+SEEN_NOISE = 0.02
+"""A camera's error on a sample's x (m), allowed on the step from the last sample."""
 
 
 def observed_crossing(shot: Shot, x_line: float = GOAL_LINE_X) -> tuple[float, float]:
     """(time (s), y (m)) at which ``shot`` crosses x = ``x_line``; NaN if it cannot be read."""
     x = shot.position[:, 0]
-    near = (x >= x_line - APPROACH) & (x <= x_line + WINDOW)
+    near = (x >= x_line - APPROACH) & (x <= x_line + REACH)
     # Only the approach: samples after the ball came back (a rebound) do not count.
-    first_far = np.flatnonzero(x > x_line + WINDOW)
+    first_far = np.flatnonzero(x > x_line + REACH)
     if first_far.size:
         near[first_far[0] :] = False
-    if near.sum() < 2 or x[near].max() < x_line - WINDOW:
+    if near.sum() < 2 or x[near].max() < x_line - REACH:
         return math.nan, math.nan
     t, xs, ys = shot.t[near], x[near], shot.position[near, 1]
     bx, ax = np.polyfit(t, xs, 1)
     if bx <= 0.05:
         return math.nan, math.nan
+    step = float(np.median(np.diff(shot.t))) if len(shot.t) > 1 else 0.0
+    if xs.max() + bx * step < x_line - SEEN_NOISE:
+        return math.nan, math.nan  # seen to stop short of the line: it never crossed
     tc = (x_line - ax) / bx
     by, ay = np.polyfit(t, ys, 1)
     return float(tc), float(ay + by * tc)

@@ -14,10 +14,9 @@ MAX_TARGET = 0.9
 """Largest |y| a target may ask for (m)."""
 SET_TARGETS = ("left", "center", "right", "0.8", "0.35", "-0.35", "-0.8", "0.17", "-0.17")
 """The shipped set's targets: the three named ones, and six more that open more holes between
-and beside the goalies. The two either side of the centre fill the widest gaps (0.35 m at the
-goal line) where the goalies leave no other path open for seconds: under ``--challenge all``
-on tuning seeds 300 to 419 they cut the balls left unplayed from 8 to 3 in 1200; two more at
-+-0.5 changed no ball's outcome there."""
+and beside the goalies. The two either side of the centre fill the widest gaps between the
+others (0.35 m at the goal line), where three goalies can leave no path of seven open for
+seconds (README, the challenge notes)."""
 
 
 def parse_target(text: str) -> tuple[str, float]:

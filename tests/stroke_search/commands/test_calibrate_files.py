@@ -187,6 +187,19 @@ def test_observed_crossing_of_a_fast_ball_seen_at_10_hz_until_it_enters_the_goal
     assert all(math.isnan(v) for v in observed_crossing(early))
 
 
+def test_a_ball_seen_to_stop_short_of_the_line_has_no_crossing():
+    """At 50 Hz a ball seen last 0.3 m short of the line (blocked at the last goalie's, or
+    lost) did not cross it: one step at its speed is 8 cm."""
+    t = np.arange(0.0, 0.99, 0.02)  # last at x = -1 + 4 * 0.98 = 2.92
+    pos = np.stack([-1 + 4.0 * t, 0.2 + 0.1 * t, np.full_like(t, 0.0775)], axis=1)
+    assert all(math.isnan(v) for v in observed_crossing(Shot("a", "s", t, pos)))
+    whole = np.arange(0.0, 1.07, 0.02)  # last at x = 3.24, a step short
+    tc, _ = observed_crossing(
+        Shot("b", "s", whole, np.stack([-1 + 4.0 * whole, 0 * whole, 0 * whole], axis=1))
+    )
+    assert tc == pytest.approx(4.25 / 4.0)
+
+
 def test_a_fit_uses_samples_up_to_the_first_past_the_goal_line():
     x = np.array([2.0, 3.0, 3.3, 3.6, 3.7])
     keep = usable(Shot("a", "s", np.arange(5.0), np.stack([x, 0 * x, 0 * x], axis=1)))

@@ -35,10 +35,32 @@ def test_the_neighbours_are_the_nearest_targets_below_and_above(folder):
     # Beyond every target there is one side only; a table's own target is no neighbour.
     assert names(neighbours(folder, 0.9)) == ["search_y+0.35"]
     assert names(neighbours(folder, -0.85)) == ["search_y-0.80"]
-    assert names(neighbours(folder, 0.0)) == ["search_y-0.80", "search_y+0.35"]
+    # A table aimed at exactly the target, whatever its name, is the target's own.
+    assert names(neighbours(folder, 0.0)) == ["search_center"]
 
 
-def test_a_table_without_search_parameters_is_no_neighbour(folder):
+def test_of_tables_aimed_alike_the_cheapest_is_taken_on_either_side(folder):
+    """A run's top five share one target: each side takes its best, not its first by name."""
+    import dataclasses
+
+    from batter.strokes.table import save
+
+    for name, cost in (("search_center_2", 0.01), ("search_center_3", 9.0)):
+        t = dataclasses.replace(load(folder / "search_center.json"), name=name)
+        save(dataclasses.replace(t, cost={**t.cost, "total": cost}), folder / f"{name}.json")
+    assert names(neighbours(folder, 0.17)) == ["search_center_2", "search_y+0.35"]
+    assert names(neighbours(folder, -0.17)) == ["search_y-0.80", "search_center_2"]
+
+
+def test_a_table_without_search_parameters_of_this_space_is_no_neighbour(folder):
+    import dataclasses
+
+    from batter.strokes.table import save
+
+    t = load(folder / "search_y+0.35.json")
+    alien = {**t.provenance, "params": {"angle": 1.0}}
+    save(dataclasses.replace(t, provenance=alien), folder / "search_y+0.35.json")
+    assert names(neighbours(folder, 0.17)) == ["search_center"]
     for name in SOME:
         (folder / f"{name}.json").unlink()
     assert neighbours(folder, 0.5) == []  # only hand_left is left, aimed nowhere searched
@@ -51,8 +73,13 @@ def test_a_directory_gives_its_own_table_first_and_neighbours_only_without_one(f
     near = warm_tables("y+0.17", 0.17, [folder], notes)
     assert names(near) == ["search_center", "search_y+0.35"]
     assert notes == [
-        f"y+0.17: no search_y+0.17.json in {folder}; starting from search_center and search_y+0.35"
+        f"y+0.17: no search_y+0.17.json in {folder}; from it: search_center and search_y+0.35"
     ]
+    # A table aimed at the target under another name is its own: no note.
+    left = warm_tables("y+0.00", 0.0, [folder], notes)
+    assert names(left) == ["search_center"] and len(notes) == 1
+    warm_tables("y+0.90", 0.9, [folder], notes)
+    assert notes[-1].endswith("from it: search_y+0.35")
     # The default (not named by the user) says nothing; a file is taken as it is.
     quiet: list[str] = []
     f = folder / "search_y-0.80.json"
