@@ -96,6 +96,7 @@ def setpoint_reach(
 def behind(
     ball: np.ndarray,
     centres: np.ndarray,
+    prog: np.ndarray,
     first: np.ndarray,
     rbound: np.ndarray,
     pad: np.ndarray,
@@ -104,24 +105,33 @@ def behind(
 ) -> np.ndarray:
     """Which balls are ahead of all that is left of their arm's program, for good.
 
-    ``ball`` is (rows, 13) as for ``out_of_reach``; ``centres`` each row's setpoints' geom
-    centres in the floor's plane (rows, setpoints, geoms, 2), of which those from ``first``
-    (rows,) on are left (counted from ``LAG`` before now: the arm trails its setpoints);
-    ``rbound`` the geoms' bounding radii (m); ``pad`` how far (m), per row, the arm may be
-    from its setpoints' geoms beyond that, contact margins and the ball's radius included.
+    ``ball`` is (rows, 13) as for ``out_of_reach``; ``centres`` each program's setpoints' geom
+    centres in the floor's plane (programs, setpoints, geoms, 2), ``prog`` each row's program,
+    of whose setpoints those from ``first`` (rows,) on are left (counted from ``LAG`` before
+    now: the arm trails its setpoints); ``rbound`` the geoms' bounding radii (m); ``pad`` how
+    far (m), per row, the arm may be from its setpoints' geoms beyond that, contact margins and
+    the ball's radius included.
 
     Seen along the ball's direction in the floor's plane u, a ball whose speed along u can
     never fall to zero (the test of ``out_of_reach``, along u) only moves forward in u; if the
     whole of the arm's remaining program, padded, is behind the ball's line across u, nothing
-    of the arm can reach it again, however far the ball is from the shoulder.
+    of the arm can reach it again, however far the ball is from the shoulder. Only the rows
+    that keep going are measured against the program, from the first setpoint any has left:
+    it runs once a chunk of the rollouts, and most rows are a ball at rest or on the paddle.
     """
     v = ball[:, 7:9]
     speed = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
-    u = v / speed[:, None]
-    ahead = np.einsum("akgd,ad->akg", centres - ball[:, None, None, :2], u) + rbound
-    left = np.arange(centres.shape[1])[None, :] >= first[:, None]
-    front = np.where(left[:, :, None], ahead, -np.inf).max(axis=(1, 2))
-    return np.asarray((front + pad < 0.0) & keeps_going(speed, ball, slope, time_left))
+    out = keeps_going(speed, ball, slope, time_left)
+    rows = np.flatnonzero(out)
+    if rows.size:
+        k0 = int(first[rows].min())
+        u = v[rows] / speed[rows, None]
+        c = centres[prog[rows], k0:]
+        ahead = np.einsum("akgd,ad->akg", c - ball[rows, None, None, :2], u) + rbound
+        left = np.arange(k0, centres.shape[1])[None, :] >= first[rows, None]
+        front = np.where(left[:, :, None], ahead, -np.inf).max(axis=(1, 2))
+        out[rows] = front + pad[rows] < 0.0
+    return out
 
 
 def out_of_reach(

@@ -432,7 +432,8 @@ class RolloutEngine:
             if self.directional:
                 beyond |= arm_reach.behind(
                     ball_end,
-                    centres[prog],
+                    centres,
+                    prog,
                     # The arm holds its program's last setpoint once the program has ended.
                     np.clip(ended // self.n_substeps - lag, 0, last[prog]),
                     rbound,

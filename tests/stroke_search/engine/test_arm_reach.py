@@ -92,6 +92,7 @@ def test_behind_asks_the_whole_rest_of_the_program_to_be_behind_the_balls_line()
             arm_reach.behind(
                 ball[None],
                 centres,
+                np.array([0]),
                 np.array([first]),
                 rbound,
                 pad,
