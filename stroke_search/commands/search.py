@@ -217,7 +217,7 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
         )
     root = RunFolder(out)
     root.check_usable()
-    sources, _ = warm_sources(a, settings["noise"])
+    sources, named = warm_sources(a, settings["noise"])
     # What the run writes in --out must not be what it reads: a warm start, the physics file,
     # or an SQLite storage's database (a summary.json written over it ends the study).
     read = [
@@ -237,7 +237,6 @@ def plan(a: argparse.Namespace) -> tuple[list[Job], RunFolder, bool]:
     physics = read_physics(a.physics) if a.physics is not None else None
     for name, y in targets:
         folder = root.sub(name) if is_set else root
-        sources, named = warm_sources(a, settings["noise"])
         asked = SearchConfig(
             name,
             y,
