@@ -10,7 +10,15 @@ from batter.robot.estimator import StateEstimator
 from batter.robot.learner import SHOT_SCATTER, StrokeLearner
 from batter.world.camera import CameraNoise, detect
 from batter.world.game import _COLOURS, _EXTENTS
-from batter.world.model import BALL_REST_Z, BALL_START, CONTROL_DT, GOALIE_X, GOALIE_Z, LINES_X
+from batter.world.model import (
+    BALL_REST_Z,
+    BALL_START,
+    CONTROL_DT,
+    GOALIE_SIZE,
+    GOALIE_X,
+    GOALIE_Z,
+    LINES_X,
+)
 
 SPEED = 4.0
 """The ball's speed along x in these paths (m/s); the tables below say the same."""
@@ -41,11 +49,13 @@ def watch(
     seed=0,
     camera=None,
     respawn=True,
+    turn_at=None,
+    turn_slope=0.0,
 ):
     """One swing decided at t = 0 of a ball rolling along y = y0 + slope (x - x0) at SPEED from
     CONTACT + late on, through the real camera and a calibrated estimator; bouncing ``bounce``
-    m high until x = 2.2 (restitution-like halving), turning back at x = ``back_at`` if given.
-    Returns what the learner's observation saw."""
+    m high until x = 2.2 (restitution-like halving), turning back at x = ``back_at`` if given,
+    or turned aside at x = ``turn_at`` onto ``turn_slope`` (dy/dx) and rolling on. Returns what the learner's observation saw."""
     rng, tails = np.random.default_rng(seed), np.random.default_rng(seed + 1)
     noise = camera or CameraNoise()
     est = StateEstimator()
@@ -70,7 +80,10 @@ def watch(
         if bounce and x < 2.2:
             hop = (x - BALL_START[0]) / 0.8
             z += bounce * 0.5 ** int(hop) * abs(np.sin(np.pi * hop))
-        p = np.array([x, BALL_START[1] + slope * s, z])
+        y = BALL_START[1] + slope * s
+        if turn_at is not None and x > turn_at:
+            y += (turn_slope - slope) * (x - turn_at)
+        p = np.array([x, y, z])
         if respawn and t > t_goal:
             obs.add(*frame(t, rest + np.array([0, 0, 0.07])).ball[:2], t)  # the next ball, dropped
             break
@@ -109,6 +122,34 @@ def test_a_ball_a_goalie_stopped_teaches_only_the_way_there():
     assert seen[0] == pytest.approx(y1, abs=0.015) and np.isnan(seen[1:]).all()
     learner.learn(obs)
     assert learner.n[0].tolist() == [1, 0, 0]
+
+
+@pytest.mark.parametrize("camera", [None, CameraNoise((2.0, 1.5), tail_px=0.5)])
+@pytest.mark.parametrize("turn_slope", [-2.0, 2.0])
+def test_a_ball_a_goalie_turned_aside_teaches_only_the_way_there(camera, turn_slope):
+    t, slope = stroke(y_goal=0.0)
+    learner = StrokeLearner([t])
+    y3 = true_y(slope, (GOALIE_X[2],))[0]
+    # Goalie 3's edge in the ball's way: it glances off, turned sharply aside, and rolls on
+    # into the goal. Its frames after the turn are of no stroke: a line through them all
+    # misses even the lines the ball crossed untouched, by decimetres.
+    edge = y3 + 0.05 if turn_slope < 0 else y3 - 0.05 - GOALIE_SIZE[1]
+    goalies = np.array([-1.8, 1.5, edge])
+    obs = watch(
+        learner,
+        "s",
+        slope,
+        goalies=goalies,
+        camera=camera,
+        turn_at=GOALIE_X[2] - 0.1,
+        turn_slope=turn_slope,
+    )
+    seen, blocked = obs.seen(LINES_X, obs.goal_late() or 0.0)
+    assert blocked == 2
+    assert np.allclose(seen[:3], true_y(slope, GOALIE_X), atol=0.015) and np.isnan(seen[3])
+    learner.learn(obs)
+    assert learner.n[0].tolist() == [1, 1, 1]
+    assert learner.goal_corrections()[0][0] == 0.0  # the goal line: nothing seen of the path
 
 
 def test_a_wide_ball_is_learned_and_its_stroke_given_up_at_the_mouth():
