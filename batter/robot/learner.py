@@ -111,7 +111,6 @@ DEPART_RUN = 3
 DEPART_FROM = 0.0
 """Frames from this x on (m, by the table's timing) test a ball's path for a turn: 1.5 m
 past the camera, where a bearing no longer hangs on exactly where along x the ball was."""
-"""Frames in a row that must stray: one frame bent by a heavy-tailed camera turns no ball."""
 BACK_X = 0.0
 """A ball estimate behind this x (m) once the stroke's ball should be at the first goalie line
 is a new ball: a struck one that a goalie sent back takes seconds to get there."""
@@ -261,29 +260,29 @@ def _straight(where: np.ndarray, bearing: np.ndarray, ok: np.ndarray) -> np.ndar
     idx = np.flatnonzero(ok & (where >= DEPART_FROM))
     if len(idx) < MIN_SAMPLES + DEPART_RUN:
         return keep
-    u, b = 1.0 / (where[idx] - CAMERA_POS[0]), bearing[idx]
+    b = bearing[idx]
     tol = DEPART_PX / FOCAL
     # A bearing's median with its two neighbours either side: a steady turn keeps its frames,
     # a lone spike does not.
-    pad = np.pad(b, 2, mode="edge")
-    near = np.median(np.lib.stride_tricks.sliding_window_view(pad, 5), axis=1)
+    near = np.median(np.lib.stride_tricks.sliding_window_view(np.pad(b, 2, mode="edge"), 5), 1)
     clean = np.abs(b - near) <= tol
-    idx, u, b = idx[clean], u[clean], b[clean]
+    idx, b = idx[clean], b[clean]
     if len(idx) < MIN_SAMPLES + DEPART_RUN:
         return keep
+    u = 1.0 / (where[idx] - CAMERA_POS[0])
     # The least-squares line through frames [0, k) for every k, from running sums.
     n = np.arange(1, len(u) + 1, dtype=float)
     su, sb, suu, sub = (np.cumsum(v) for v in (u, b, u * u, u * b))
-    det = n * suu - su**2
     with np.errstate(divide="ignore", invalid="ignore"):
-        slope = (n * sub - su * sb) / det
+        slope = (n * sub - su * sb) / (n * suu - su**2)
     icept = (sb - slope * su) / n
-    for k in range(MIN_SAMPLES, len(u) - DEPART_RUN + 1):
-        ahead = slice(k, k + DEPART_RUN)
-        stray = np.abs(b[ahead] - (slope[k - 1] * u[ahead] + icept[k - 1]))
-        if np.isfinite(slope[k - 1]) and (stray > tol).all():
-            keep[idx[k] :] = False
-            break
+    # Frame k and the DEPART_RUN - 1 after it, against the line through the frames before k.
+    ks = np.arange(MIN_SAMPLES, len(u) - DEPART_RUN + 1)
+    ahead = ks[:, None] + np.arange(DEPART_RUN)
+    stray = np.abs(b[ahead] - (slope[ks - 1, None] * u[ahead] + icept[ks - 1, None]))
+    turned = np.isfinite(slope[ks - 1]) & (stray > tol).all(axis=1)
+    if turned.any():
+        keep[idx[ks[np.argmax(turned)]] :] = False
     return keep
 
 
