@@ -4,8 +4,9 @@ Fields beyond what ``batter.world.physics`` reads:
 
 * ``parameters.<name>``: ``value`` (in ``world``), ``estimate`` (what the fit made of it, even
   if undetermined), ``nominal`` (ours), ``sigma`` (one sigma, the largest of
-  ``sigma_jacobian``, ``sigma_bootstrap``, ``sigma_search`` and ``sigma_probe``), ``unit``, ``bounds``,
-  ``fitted``, ``determined``, ``doc``;
+  ``sigma_jacobian``, ``sigma_bootstrap``, ``sigma_search``, ``sigma_probe`` and
+  ``sigma_profile``), ``interval`` (the profile interval: the values the observations allow,
+  the others fitted again at each), ``unit``, ``bounds``, ``fitted``, ``determined``, ``doc``;
 * ``fit``: the observations file and its SHA-256, the stroke directory, the fitted and
   held-out strokes, the settings, the data residuals' RMS before and after (m), the singular
   values of the data Jacobian (unit space, over the residuals' sigma) and the weakest
@@ -59,6 +60,8 @@ def physics_json(
                 sigma_bootstrap=f.sigma_bootstrap,
                 sigma_search=f.sigma_search,
                 sigma_probe=f.sigma_probe,
+                sigma_profile=f.sigma_profile,
+                interval=list(f.interval),
                 determined=f.determined,
             )
         else:

@@ -12,12 +12,15 @@
 3. **Uncertainty** at the result: the posterior covariance (J^T J / s^2 + I / w^2)^-1 with s^2
    the data residuals' variance and w the prior's width; a bootstrap over shots (resampled
    with replacement, each resample one Gauss-Newton step from the result with the same
-   Jacobian); the spread of the search's near-best candidates; and probes 15 % of the range
-   either side (``probe_sigma``). A parameter's sigma is the largest: in a rough landscape the
-   2 % differences see slopes the roughness makes, and only the probes see how little a
-   parameter moves the paths as a whole. A parameter whose sigma exceeds
-   ``determined_below`` of its range is **undetermined**: the world keeps our value for it,
-   and the others are polished again with it there.
+   Jacobian); the spread of the search's near-best candidates; probes 15 % of the range either
+   side, the others held (``probe_sigma``); and the profile interval
+   (``calib_profile``: each parameter walked away until the observations object, the others
+   fitted again at every step). A parameter's sigma is the largest: in a rough landscape the
+   2 % differences see slopes the roughness makes, and only the profile sees how far a
+   parameter can go when the others make up for it. A parameter whose sigma exceeds
+   ``determined_below`` of its range is
+   **undetermined**: the world keeps our value for it, and the others are polished again with
+   it there.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from stroke_search.loop.calib_problem import (
     from_unit,
     unit_scale,
 )
+from stroke_search.loop.calib_profile import profiles
 
 
 @dataclass(frozen=True)
@@ -74,7 +78,7 @@ class FittedParameter:
     """What the fit made of it (own unit)."""
     nominal: float
     sigma: float
-    """One-sigma uncertainty (own unit): the largest of the three below."""
+    """One-sigma uncertainty (own unit): the largest of the five below."""
     sigma_jacobian: float
     """From the posterior covariance (own unit)."""
     sigma_bootstrap: float
@@ -82,7 +86,14 @@ class FittedParameter:
     sigma_search: float
     """The spread of the search's near-best candidates (own unit)."""
     sigma_probe: float
-    """From the cost a step of ``PROBE`` either way adds (own unit; see ``probe_sigma``)."""
+    """From the cost a step of ``PROBE`` either way adds, the others held (own unit; see
+    ``probe_sigma``)."""
+    sigma_profile: float
+    """The farther end of the profile interval from the estimate (own unit; see
+    ``calib_profile``)."""
+    interval: tuple[float, float]
+    """The profile interval (own unit): the values the observations allow, the others fitted
+    again at each; where a side runs to the parameter's bound, the data did not bound it."""
     determined: bool
 
 
@@ -338,20 +349,24 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
     nominal = problem.evaluate([problem.u0])[0]
     found = search(problem, s)
     fitted = polish(problem, found.best, s)
+    prof = profiles(problem, fitted, s)
     sp = spread(problem, fitted, s)
+    profile = np.array([p.sigma for p in prof])
     probe = probe_sigma(problem, fitted, s)
-    sigma_u = np.maximum.reduce([sp.jacobian, sp.bootstrap, found.near_spread, probe])
+    sigma_u = np.maximum.reduce([sp.jacobian, sp.bootstrap, found.near_spread, probe, profile])
     determined = sigma_u <= s.determined_below
+    reset = ~determined
     final = fitted
-    if not determined.all() and determined.any():
-        u = np.where(determined, fitted.u, problem.u0)
-        kept = tuple(n for n, d in zip(problem.names, determined, strict=True) if d)
-        sub = problem.restricted(kept, problem.world(u))
-        again = polish(sub, sub.evaluate([u[determined]])[0], s)
-        u[determined] = again.u
-        final = Evaluation(u, again.world, again.residuals, again.predictions)
-    elif not determined.any():
+    if reset.all():
         final = nominal
+    elif reset.any():
+        u = np.where(reset, problem.u0, fitted.u)
+        free = ~reset
+        kept = tuple(n for n, f in zip(problem.names, free, strict=True) if f)
+        sub = problem.restricted(kept, problem.world(u))
+        again = polish(sub, sub.evaluate([u[free]])[0], s)
+        u[free] = again.u
+        final = Evaluation(u, again.world, again.residuals, again.predictions)
     params = []
     for i, name in enumerate(problem.names):
         est = from_unit(name, fitted.u[i])
@@ -368,6 +383,11 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
                 float(sp.bootstrap[i] * k),
                 float(found.near_spread[i] * k),
                 float(probe[i] * k),
+                float(profile[i] * k),
+                (
+                    from_unit(name, prof[i].lo),
+                    from_unit(name, prof[i].hi),
+                ),
                 bool(determined[i]),
             )
         )

@@ -125,7 +125,7 @@ class CalibrationProblem:
 
     def restricted(self, names: tuple[str, ...], base: WorldPhysics) -> CalibrationProblem:
         """The same shots and rollouts with only ``names`` free, the rest as in ``base``."""
-        sub = object.__new__(CalibrationProblem)
+        sub = object.__new__(type(self))
         sub.__dict__.update(self.__dict__)
         sub.names = names
         sub.base = base

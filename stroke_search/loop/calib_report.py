@@ -170,7 +170,7 @@ def build_report(
         f"<tr><td>{p.name}</td><td>{_f(p.value, 4)}</td><td>{_f(p.estimate, 4)}</td>"
         f"<td>{_f(p.nominal, 4)}</td><td>{_f(p.sigma, 3)}</td><td>{_f(p.sigma_jacobian, 3)}</td>"
         f"<td>{_f(p.sigma_bootstrap, 3)}</td><td>{_f(p.sigma_search, 3)}</td>"
-        f"<td>{_f(p.sigma_probe, 3)}</td>"
+        f"<td>{_f(p.sigma_probe, 3)}</td><td>{_f(p.sigma_profile, 3)}</td><td>{_f(p.interval[0], 4)} to {_f(p.interval[1], 4)}</td>"
         f"<td>{'yes' if p.determined else '<b>no</b>: kept at ours'}</td></tr>"
         for p in c.parameters
     )
@@ -205,7 +205,8 @@ def build_report(
 <img src="held_out.png" alt="held-out errors">
 <h2>Parameters</h2>
 <table><tr><th>parameter</th><th>world</th><th>estimate</th><th>ours</th><th>sigma</th>
-<th>Jacobian</th><th>bootstrap</th><th>search</th><th>probes</th><th>determined</th></tr>{rows}</table>
+<th>Jacobian</th><th>bootstrap</th><th>search</th><th>probes</th><th>profile</th><th>the observations allow</th>
+<th>determined</th></tr>{rows}</table>
 {unfitted}
 <p>Singular values of the data Jacobian (unit space, over the residuals' sigma): {sv}.
 Weakest direction: {weak}.</p>
