@@ -86,8 +86,10 @@ def worlds(out: Path, trials: int) -> None:
         write_physics(d / "physics.json", physics_json(c, list(r.errors), s, {"world": changes}))
         build_report(d / "report", c, shots, set(held), r.before, r.after, list(r.errors), s, label)
         fitted = "; ".join(
-            f"{n} {changes[n]:.4g} -> {c.parameter(n).estimate:.4g} ± {c.parameter(n).sigma:.2g}"
-            for n in changes
+            f"{n} {changes[n]:.4g} -> {p.estimate:.4g} ± {p.sigma:.2g} (allowed "
+            f"{p.interval[0]:.3g} to {p.interval[1]:.3g}"
+            f"{'' if p.determined else '; undetermined, kept at ours'})"
+            for n, p in ((n, c.parameter(n)) for n in changes)
         )
         others = [p for p in c.parameters if p.name not in changes]
         within = sum(abs(p.estimate - p.nominal) <= 2 * p.sigma for p in others)

@@ -92,9 +92,12 @@ def _side(
         if not 0.0 <= x <= 1.0 or PROFILE_STEP * k > PROFILE_SPAN + 1e-9:
             return bound if first_over is None else first_over
         u[i] = x
-        sub = problem.restricted(others, problem.world(u))
-        end = polish(sub, sub.evaluate([u[keep]])[0], quick)
-        u[keep] = end.u
+        if others:
+            sub = problem.restricted(others, problem.world(u))
+            end = polish(sub, sub.evaluate([u[keep]])[0], quick)
+            u[keep] = end.u
+        else:
+            end = problem.evaluate([u.copy()])[0]
         r = (problem.robust_cost(Evaluation(u.copy(), end.world, end.residuals, {})) - c0) / unit
         seen.append((x, r))
         if r >= 1.0 and first_over is None:

@@ -51,16 +51,18 @@ def _strokes(tables):
     return [tables[n] for n in FIT + HELD]
 
 
-def calibrated(changes: dict[str, float], rate: float, tables) -> CalibrationRun:
+def calibrated(changes: dict[str, float], rate: float, tables, draws: int = 2) -> CalibrationRun:
     world = changed_world(changes)
     shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), seed=7)
     held = split_holdout(shots, ",".join(HELD))
-    return run_calibration(shots, tables, DEFAULT_PARAMS, held, SETTINGS, draws=2)
+    return run_calibration(shots, tables, DEFAULT_PARAMS, held, SETTINGS, draws=draws)
 
 
 @pytest.fixture(scope="module")
 def slow(tables):
-    return calibrated(SLOW, 50.0, tables)
+    # The command's own 4 draws: the loop below searches in this world, and a world fitted
+    # from 2 draws a stroke sends the search's winners 10 cm astray as often as not.
+    return calibrated(SLOW, 50.0, tables, draws=4)
 
 
 def _moved_toward(run: CalibrationRun, changes: dict[str, float]) -> None:
@@ -78,7 +80,7 @@ def test_slow_world(slow, tables):
     11 cm before): the goal of 0.05 s and 5 cm holds for some fits only (docs/calibration.md).
     What every one did is asserted: the timing error cut at least threefold, no held-out stroke
     worse than before, and y no worse than before by more than the camera's 1 cm. The default
-    four parameters do the same here (8.2 -> 6.7 cm, 0.97 -> 0.05 s, at 2 draws)."""
+    four parameters do the same here (7.9 -> 5.5 cm, 0.97 -> 0.05 s, at 4 draws)."""
     assert launch_ratio(changed_world(SLOW), _strokes(tables)) == pytest.approx(0.6, abs=0.05)
     c, s = slow.calibration, slow.summary
     assert c.fitted.rms_m < c.nominal.rms_m / 10  # 96 cm off in our world
@@ -112,7 +114,10 @@ def test_the_loop(slow, tables, tmp_path):
     """Search in the world fitted to the slow world (from the shipped stroke for the target, as
     ``--warm-start strokes`` does: the slow world's balls are slow, and a short search from
     nothing finds only setups too long to score), then play the winner in the slow world: it
-    lands within 10 cm of its target, nearer than the shipped stroke, searched in ours."""
+    lands within 10 cm of its target, nearer than the shipped stroke, searched in ours. The
+    fitted world is known to its sigmas (the profile intervals), and the search spreads its
+    noise over them: 300 trials, as in the benchmark's loop, to find a stroke that holds over
+    that spread (96 found one as often as not that the spread had fooled)."""
     from stroke_search.loop.config import SearchConfig
     from stroke_search.loop.search import run_search, warm_start_params
 
@@ -124,7 +129,7 @@ def test_the_loop(slow, tables, tmp_path):
     cfg = SearchConfig(
         "y+0.35",
         0.35,
-        trials=96,
+        trials=300,
         rollouts=8,
         eval_rollouts=16,
         top_k=3,
