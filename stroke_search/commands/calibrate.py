@@ -232,7 +232,8 @@ def fit(argv: list[str]) -> int:
         state = "" if p.determined else "  (undetermined: kept at ours)"
         unit = PARAMETERS[p.name].unit_shown
         print(
-            f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {unit:6s} ours {p.nominal:.4g}{state}"
+            f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {unit:6s} ours {p.nominal:.4g}"
+            f"  allowed {p.interval[0]:.4g} to {p.interval[1]:.4g}{state}"
         )
     if not a.quiet:
         print(
