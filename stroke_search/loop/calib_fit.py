@@ -18,9 +18,8 @@
    fitted again at every step). A parameter's sigma is the largest: in a rough landscape the
    2 % differences see slopes the roughness makes, and only the profile sees how far a
    parameter can go when the others make up for it. A parameter whose sigma exceeds
-   ``determined_below`` of its range is
-   **undetermined**: the world keeps our value for it, and the others are polished again with
-   it there.
+   ``determined_below`` of its range is **undetermined**: the world keeps our value for it,
+   and the others are polished again with it there.
 """
 
 from __future__ import annotations
@@ -355,17 +354,15 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
     probe = probe_sigma(problem, fitted, s)
     sigma_u = np.maximum.reduce([sp.jacobian, sp.bootstrap, found.near_spread, probe, profile])
     determined = sigma_u <= s.determined_below
-    reset = ~determined
     final = fitted
-    if reset.all():
+    if not determined.any():
         final = nominal
-    elif reset.any():
-        u = np.where(reset, problem.u0, fitted.u)
-        free = ~reset
-        kept = tuple(n for n, f in zip(problem.names, free, strict=True) if f)
+    elif not determined.all():
+        u = np.where(determined, fitted.u, problem.u0)
+        kept = tuple(n for n, d in zip(problem.names, determined, strict=True) if d)
         sub = problem.restricted(kept, problem.world(u))
-        again = polish(sub, sub.evaluate([u[free]])[0], s)
-        u[free] = again.u
+        again = polish(sub, sub.evaluate([u[determined]])[0], s)
+        u[determined] = again.u
         final = Evaluation(u, again.world, again.residuals, again.predictions)
     params = []
     for i, name in enumerate(problem.names):

@@ -2,19 +2,21 @@
 
 A parameter is stepped away from the fit, ``PROFILE_STEP`` of its range at a time, each side in
 turn; at every step the others are fitted again (scipy's least squares, a short polish from the
-previous step's values) and the residuals' sum of squares is compared with the fit's. The side
-ends at the first step where that rise reaches a shot's worth of the fit's sum (``fit / shots``:
-the shots, not the samples, are the independent data, see ``calib_fit.NEAR_SHOTS``), the
-boundary put between that step and the one before it; a side that never rises so far runs to
+previous step's values) and the robust cost (``CalibrationProblem.robust_cost``, the search's)
+is compared with the fit's. A side ends where that rise has reached a shot's worth of the fit's
+cost (``fit / shots``: the shots, not the samples, are the independent data, see
+``calib_fit.NEAR_SHOTS``) at two steps in a row, the boundary put where the rise's root crosses
+one between the first of them and the step before; one step over and the next under is the
+cost's roughness, not a wall. A side that never rises so far within ``PROFILE_SPAN`` runs to
 the parameter's bound.
 
-This is the profile likelihood's interval. The probes it replaced moved one parameter with the
-others held at the fit, which measures how well a parameter is known *if the others are right*:
-where two parameters trade against each other (a livelier floor and a rougher one put a ball in
-the same place at the same time), each looked pinned and the fit was confidently wrong. With
-the others free to follow, the profile sees the whole valley. It is also honest about
-asymmetry: a floor restitution the data bound from above at 0.48 and not from below until 0.29
-is reported so, not as a symmetric sigma around one end of the valley.
+This is the profile likelihood's interval. The probes (``calib_fit.probe_sigma``) move one
+parameter with the others held at the fit, which measures how well a parameter is known *if
+the others are right*: where two parameters trade against each other (a livelier floor and a
+rougher one put a ball in the same place at the same time), each looked pinned and the fit was
+confidently wrong. With the others free to follow, the profile sees the whole valley. It is
+also honest about asymmetry: a floor restitution the data bound from above at 0.49 and not
+from below until 0.29 is reported so, not as a symmetric sigma about one end of the valley.
 """
 
 from __future__ import annotations
