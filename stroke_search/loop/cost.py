@@ -5,8 +5,13 @@ Every term is in metres-equivalent and reported on its own:
 * ``target``: distance of the mean goal-line crossing y from the target (m), over the rollouts
   that reached the goal line;
 * ``spread``: ``spread_weight`` x the standard deviation of that crossing (m);
-* ``miss``: ``miss_weight`` x the fraction of rollouts that did not score (post, wide, short,
-  fell off);
+* ``miss``: ``miss_weight`` x the fraction of balls that will not score: the fraction of
+  rollouts that did not (post, wide, short, fell off), or, where it is larger, the chance a
+  Gaussian with the goal-line crossing's mean and spread gives a centre outside the mouth.
+  64 rollouts cannot see a 1 % miss rate; the tail can. A stroke near a post whose 64
+  rollouts all scored (``ground``'s ``search_y+0.80``: 0.867 ± 0.050, no miss in 64) went wide
+  with 0.7-1.5 % of its balls in 1024 rollouts and in games, and a lost ball is a tenth of a
+  game;
 * ``no_contact``, ``early_contact``, ``floor``, ``limits``: weights x the fraction of rollouts
   in which the robot missed the ball, touched it before its swing, touched the floor or goal,
   or broke a joint position or speed limit;
@@ -16,10 +21,12 @@ Every term is in metres-equivalent and reported on its own:
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from batter.world.model import SCORING_BOX
 from stroke_search.engine.outcomes import NO_CONTACT, SCORED, RolloutResult
 
 GOAL_LINE = 3
@@ -30,7 +37,10 @@ TERMS = ("target", "spread", "miss", "no_contact", "early_contact", "floor", "li
 @dataclass(frozen=True)
 class CostWeights:
     spread_weight: float = 2.0
-    miss_weight: float = 1.0
+    miss_weight: float = 10.0
+    """A ball that will not score, in metres of target error: a 1 % miss rate weighs as much as
+    10 cm off target. The chooser plays each stroke's measured mean, so a stroke off its target
+    costs a game little, while every miss is a tenth of a game's points."""
     no_contact_weight: float = 2.0
     early_weight: float = 2.0
     floor_weight: float = 2.0
@@ -89,7 +99,7 @@ def stroke_cost(r: RolloutResult, target_y: float, w: CostWeights | None = None)
     return CostTerms(
         target=target,
         spread=w.spread_weight * (std_y if reached.any() else 0.0),
-        miss=w.miss_weight * float(np.mean(~scored)),
+        miss=w.miss_weight * max(float(np.mean(~scored)), _outside_mouth(mean_y, std_y)),
         no_contact=w.no_contact_weight * float(np.mean(r.outcome == NO_CONTACT)),
         early_contact=w.early_weight * float(np.mean(r.early_contact)),
         floor=w.floor_weight * float(np.mean(r.floor_contact > 0)),
@@ -100,6 +110,16 @@ def stroke_cost(r: RolloutResult, target_y: float, w: CostWeights | None = None)
         std_y=std_y,
         speed=speed,
     )
+
+
+def _outside_mouth(mean_y: float, std_y: float) -> float:
+    """Chance (1) that a crossing drawn from N(mean_y, std_y) (m) has its centre outside the
+    goal mouth; 0 where the crossing is unknown or has no spread."""
+    if not (math.isfinite(mean_y) and math.isfinite(std_y)) or std_y <= 0.0:
+        return 0.0
+    half = SCORING_BOX[1][1]
+    root2 = math.sqrt(2.0) * std_y
+    return 0.5 * (math.erfc((half - mean_y) / root2) + math.erfc((half + mean_y) / root2))
 
 
 def rollout_costs(r: RolloutResult, target_y: float, w: CostWeights | None = None) -> np.ndarray:

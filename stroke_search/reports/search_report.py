@@ -127,7 +127,7 @@ def term_labels(w: CostWeights | None = None) -> dict[str, str]:
         "total": "total",
         "target": "target: |mean y − target| (m)",
         "spread": f"spread: {w.spread_weight:g}·σ (m)",
-        "miss": f"miss: {w.miss_weight:g}·not scored",
+        "miss": f"miss: {w.miss_weight:g}·not scored (or its Gaussian tail past the posts)",
         "no_contact": f"no contact: {w.no_contact_weight:g}·share",
         "early_contact": f"early contact: {w.early_weight:g}·share",
         "floor": f"floor: {w.floor_weight:g}·share",

@@ -64,3 +64,21 @@ def test_slow_ball_and_unreached_goal():
     assert stroke_cost(result([0.0] * 4, speed=9.0), 0.0, w).slow == 0
     c = stroke_cost(result([np.nan] * 4, outcomes=[NO_CONTACT] * 4), 0.0, w)
     assert c.target == w.unreached
+
+
+def test_a_stroke_near_a_post_pays_its_tail_though_every_rollout_scored():
+    """Eight crossings at 0.82 to 0.98, all in: 64 rollouts could not tell this stroke from a
+    safe one, but a Gaussian through them puts a centre past the post (1.0 m) for about one ball
+    in 40, and that is what it is charged."""
+    import math
+
+    ys = list(np.linspace(0.82, 0.98, 8))
+    c = stroke_cost(result(ys), 0.9)
+    assert c.success_rate == 1.0
+    m, s = float(np.mean(ys)), float(np.std(ys))
+    tail = 0.5 * math.erfc((1.0 - m) / (math.sqrt(2) * s))
+    assert 0.01 < tail < 0.05
+    assert c.miss == pytest.approx(CostWeights().miss_weight * tail, rel=1e-6)
+    # The same spread about the mouth's middle: no tail worth a cent.
+    safe = stroke_cost(result([y - 0.9 for y in ys]), 0.0)
+    assert safe.miss < 1e-9
