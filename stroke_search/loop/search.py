@@ -41,12 +41,13 @@ from stroke_search.loop.study import (
     open_study,
 )
 from stroke_search.loop.targets import parse_target
-from stroke_search.loop.verdict import Verdict
+from stroke_search.loop.verdict import Standing, Verdict, own_problems
 
 __all__ = [
     "SearchConfig",
     "SearchResult",
     "parse_target",
+    "rank",
     "run_search",
     "warm_start_params",
     "with_verdict",
@@ -411,8 +412,7 @@ def _measure_top(
         engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance, world=world
     )
     costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
-    order = np.argsort([c.total for c in costs], kind="stable")
-    order = np.array([i for i in order if not results[i].diverged.any()], dtype=int)
+    order = rank(costs, [bool(r.diverged.any()) for r in results], cfg.target_y)
     playable = [i for i in order if _playable(tables[i])]
     ranked: list[StrokeTable] = []
     for rank, i in enumerate(playable):
@@ -429,6 +429,21 @@ def _measure_top(
         [params_of(done[i]) for i in playable],
         len(order) - len(playable),
     )
+
+
+def rank(costs: list[CostTerms], diverged: list[bool], target_y: float) -> list[int]:
+    """Indices of the candidates best first, leaving out those whose simulation diverged.
+
+    A candidate that fails the verdict's own tests (``own_problems``: off its target, or
+    scoring too rarely) ranks after every one that passes, then by cost: under a cost that
+    weighs misses heavily, a stroke that lands 11 cm inside its target can cost less than the
+    shipped stroke a search began from, and must not displace it."""
+
+    def fails(c: CostTerms) -> bool:
+        return bool(own_problems(Standing("", c.total, c.mean_y, c.std_y, c.success_rate), target_y))
+
+    kept = [i for i in range(len(costs)) if not diverged[i]]
+    return sorted(kept, key=lambda i: (fails(costs[i]), costs[i].total, i))
 
 
 def _playable(t: StrokeTable) -> bool:

@@ -100,6 +100,29 @@ def _finite(v: Any) -> Any:
     return v
 
 
+def own_problems(s: Standing, target_y: float) -> tuple[str, ...]:
+    """What keeps ``s`` from playing on its own figures, whatever else was measured: it does not
+    land on its target (``ON_TARGET`` or ``SPREADS`` spreads) or scores too rarely
+    (``MIN_SUCCESS``). The search ranks its candidates by these before their cost, so that a
+    cheaper stroke that fails them never displaces one that passes."""
+    problems = []
+    if not math.isfinite(s.goal_y):
+        problems.append("no rollout reached the goal line")
+    else:
+        off = abs(s.goal_y - target_y)
+        allowed = max(ON_TARGET, SPREADS * s.goal_std)
+        if off > allowed:
+            problems.append(
+                f"lands {off:.2f} m off its target (allowed {allowed:.2f} m: "
+                f"{ON_TARGET:.2f} m or {SPREADS:g} spreads of {s.goal_std:.3f} m)"
+            )
+    if s.success < MIN_SUCCESS:
+        problems.append(
+            f"scores in {s.success:.0%} of noisy rollouts (at least {MIN_SUCCESS:.0%} wanted)"
+        )
+    return tuple(problems)
+
+
 def judge(
     target: str,
     target_y: float,
@@ -111,21 +134,7 @@ def judge(
 ) -> Verdict:
     """The verdict on ``winner``; ``warm_hint`` is a table or folder to suggest warm-starting
     from, None if the search began from the best one known."""
-    problems, notes = [], []
-    if not math.isfinite(winner.goal_y):
-        problems.append("no rollout reached the goal line")
-    else:
-        off = abs(winner.goal_y - target_y)
-        allowed = max(ON_TARGET, SPREADS * winner.goal_std)
-        if off > allowed:
-            problems.append(
-                f"lands {off:.2f} m off its target (allowed {allowed:.2f} m: "
-                f"{ON_TARGET:.2f} m or {SPREADS:g} spreads of {winner.goal_std:.3f} m)"
-            )
-    if winner.success < MIN_SUCCESS:
-        problems.append(
-            f"scores in {winner.success:.0%} of noisy rollouts (at least {MIN_SUCCESS:.0%} wanted)"
-        )
+    problems, notes = list(own_problems(winner, target_y)), []
     if hand is not None and costs_more(winner.cost, hand.cost):
         w, h = _apart(winner.cost, hand.cost)
         problems.append(f"costs more than the hand-tuned {hand.name} ({w} > {h})")

@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+
 from stroke_search.loop.verdict import ON_TARGET, Standing, judge
 
 HAND = Standing("hand_left", 0.87, 0.54, 0.11, 1.0)
@@ -80,3 +82,22 @@ def test_costs_a_rounding_apart_are_as_good_as_each_other_wherever_the_rounding_
         )
         assert v.notes == (f"as good as the shipped search_right (cost {b:.6f})",)
         assert v.playable and not v.advice  # nor does it cost more than the hand-tuned one
+
+
+def test_the_search_ranks_a_stroke_that_plays_before_a_cheaper_one_that_does_not():
+    """Under the cost that charges the tail past the posts, a stroke 11 cm inside its target
+    can cost less than one on it; the ranking puts the one that passes the verdict's own
+    tests first, then orders each group by cost, and leaves out a diverged one."""
+    from helpers import result
+
+    from stroke_search.loop.cost import stroke_cost
+    from stroke_search.loop.search import rank
+
+    target = 0.85
+    on_target = stroke_cost(result(list(np.linspace(0.76, 0.96, 8))), target)
+    inside = stroke_cost(result(list(np.linspace(0.70, 0.76, 8))), target)
+    far = stroke_cost(result(list(np.linspace(0.30, 0.40, 8))), target)
+    assert inside.total < on_target.total  # the post's tail makes the safe miss cheaper
+    assert rank([inside, on_target, far], [False] * 3, target) == [1, 0, 2]
+    assert rank([far, inside], [False, False], target) == [1, 0]  # both fail: by cost
+    assert rank([inside, on_target, far], [False, True, False], target) == [0, 2]
