@@ -47,7 +47,7 @@ __all__ = [
     "SearchConfig",
     "SearchResult",
     "parse_target",
-    "rank",
+    "rank_candidates",
     "run_search",
     "warm_start_params",
     "with_verdict",
@@ -412,7 +412,7 @@ def _measure_top(
         engine, specs, cfg.noise, rollouts, cfg.seed + 1, provenance, world=world
     )
     costs = [stroke_cost(r, cfg.target_y, weights) for r in results]
-    order = rank(costs, [bool(r.diverged.any()) for r in results], cfg.target_y)
+    order = rank_candidates(costs, [bool(r.diverged.any()) for r in results], cfg.target_y)
     playable = [i for i in order if _playable(tables[i])]
     ranked: list[StrokeTable] = []
     for rank, i in enumerate(playable):
@@ -431,7 +431,7 @@ def _measure_top(
     )
 
 
-def rank(costs: list[CostTerms], diverged: list[bool], target_y: float) -> list[int]:
+def rank_candidates(costs: list[CostTerms], diverged: list[bool], target_y: float) -> list[int]:
     """Indices of the candidates best first, leaving out those whose simulation diverged.
 
     A candidate that fails the verdict's own tests (``own_problems``: off its target, or

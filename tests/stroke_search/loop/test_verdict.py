@@ -91,7 +91,7 @@ def test_the_search_ranks_a_stroke_that_plays_before_a_cheaper_one_that_does_not
     from helpers import result
 
     from stroke_search.loop.cost import stroke_cost
-    from stroke_search.loop.search import rank
+    from stroke_search.loop.search import rank_candidates as rank
 
     target = 0.85
     on_target = stroke_cost(result(list(np.linspace(0.76, 0.96, 8))), target)
