@@ -37,7 +37,7 @@ from stroke_search.engine.measure import measure
 from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_file import physics_json, write_physics
-from stroke_search.loop.calib_fit import FitSettings
+from stroke_search.loop.calib_fit import FitSettings, held_at
 from stroke_search.loop.calib_holdout import shot_errors, summarize
 from stroke_search.loop.calib_report import build_report
 from stroke_search.loop.calib_run import run_calibration, split_holdout
@@ -88,7 +88,7 @@ def worlds(out: Path, trials: int) -> None:
         fitted = "; ".join(
             f"{n} {changes[n]:.4g} -> {p.estimate:.4g} ± {p.sigma:.2g} (allowed "
             f"{p.interval[0]:.3g} to {p.interval[1]:.3g}"
-            f"{'' if p.determined else '; undetermined, kept at ours'})"
+            f"{'' if p.determined else '; undetermined, ' + held_at(p)})"
             for n, p in ((n, c.parameter(n)) for n in changes)
         )
         others = [p for p in c.parameters if p.name not in changes]

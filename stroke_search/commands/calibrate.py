@@ -165,7 +165,7 @@ def fit(argv: list[str]) -> int:
     import optuna
 
     from stroke_search.loop.calib_file import physics_json, write_physics
-    from stroke_search.loop.calib_fit import FitSettings
+    from stroke_search.loop.calib_fit import FitSettings, held_at
     from stroke_search.loop.calib_report import build_report
     from stroke_search.loop.calib_run import run_calibration, split_holdout
 
@@ -229,7 +229,7 @@ def fit(argv: list[str]) -> int:
         )
     page = out / "report" / built.name
     for p in c.parameters:
-        state = "" if p.determined else "  (undetermined: kept at ours)"
+        state = "" if p.determined else f"  (undetermined: {held_at(p)})"
         unit = PARAMETERS[p.name].unit_shown
         print(
             f"{p.name:18s} {p.value:10.4g} ± {p.sigma:8.2g} {unit:6s} ours {p.nominal:.4g}"
@@ -250,6 +250,12 @@ def fit(argv: list[str]) -> int:
                 f"held-out shots ({counted}): goal-line y error {summary.y_before * 100:.1f} -> "
                 f"{summary.y_after * 100:.1f} cm, time at x = 3.25 {summary.t_before:.3f} -> "
                 f"{summary.t_after:.3f} s (mean absolute)"
+            )
+            per = r.stroke_summary
+            print(
+                f"held-out strokes ({per.read}, each the mean of its shots): goal-line y error "
+                f"{per.y_before * 100:.1f} -> {per.y_after * 100:.1f} cm, time at x = 3.25 "
+                f"{per.t_before:.3f} -> {per.t_after:.3f} s"
             )
         print(f"wrote {physics}")
         print(f"wrote {page}")

@@ -14,7 +14,10 @@ Fields beyond what ``batter.world.physics`` reads:
 * ``shots``: per observed shot, its stroke, whether it was held out, its observed goal-line
   time and y, and what our world and the calibrated one predict (``null`` where unread);
 * ``held_out``: mean and worst absolute goal-line errors of the held-out shots, before and
-  after.
+  after;
+* ``held_out_per_stroke``: the same of the held-out strokes, each stroke's shots averaged
+  (``calib_holdout.by_stroke``): what the world predicts of a stroke, without the shots'
+  own scatter about it.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from typing import Any
 from batter.base.atomic import write_json
 from batter.world.physics import FORMAT, PARAMETERS, VERSION, contacts_to_json
 from stroke_search.loop.calib_fit import Calibration
-from stroke_search.loop.calib_holdout import ShotError, Summary
+from stroke_search.loop.calib_holdout import ShotError, Summary, by_stroke, summarize
 
 
 def _num(v: float) -> float | None:
@@ -101,13 +104,15 @@ def physics_json(
             "seconds": c.seconds,
         },
         "shots": shots,
-        "held_out": {
-            **{
-                k: _num(v) if isinstance(v, float) else v
-                for k, v in dataclasses.asdict(held).items()
-            },
-            "generalizes": held.generalizes,
-        },
+        "held_out": _summary(held),
+        "held_out_per_stroke": _summary(summarize(by_stroke([e for e in errors if e.held_out]))),
+    }
+
+
+def _summary(s: Summary) -> dict[str, Any]:
+    return {
+        **{k: _num(v) if isinstance(v, float) else v for k, v in dataclasses.asdict(s).items()},
+        "generalizes": s.generalizes,
     }
 
 

@@ -18,8 +18,9 @@
    fitted again at every step). A parameter's sigma is the largest: in a rough landscape the
    2 % differences see slopes the roughness makes, and only the profile sees how far a
    parameter can go when the others make up for it. A parameter whose sigma exceeds
-   ``determined_below`` of its range is **undetermined**: the world keeps our value for it,
-   and the others are polished again with it there.
+   ``determined_below`` of its range is **undetermined**: the world keeps our value for it
+   (or the nearest its interval allows, where that rules ours out), and the others are
+   polished again with it there.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ class FittedParameter:
 
     name: str
     value: float
-    """In the fitted world: the estimate if determined, else our nominal value (own unit)."""
+    """In the fitted world: the estimate if determined, else our nominal value, or the allowed
+    value nearest it where the interval rules ours out (own unit; ``world_values``)."""
     estimate: float
     """What the fit made of it (own unit)."""
     nominal: float
@@ -341,6 +343,29 @@ def probe_sigma(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> 
         return np.where(d > 0, PROBE * np.sqrt(c0 / (n * np.maximum(d, 1e-300))), 1.0)
 
 
+def held_at(p: FittedParameter) -> str:
+    """Where an undetermined parameter is held, in words."""
+    if p.value == p.nominal:
+        return "kept at ours"
+    return f"at {p.value:.4g}, the allowed value nearest ours ({p.nominal:.4g})"
+
+
+def world_values(
+    fitted: np.ndarray,
+    ours: np.ndarray,
+    determined: np.ndarray,
+    intervals: list[tuple[float, float]],
+) -> np.ndarray:
+    """The fitted world's parameters (unit space): a determined one's estimate; an undetermined
+    one at ours, or, where its profile interval rules ours out, at the allowed value nearest
+    ours. A slow world fitted with 16 draws a stroke gave servo gain 0.22 (true 0.2) allowed
+    from 0.1 to 0.28, too wide to call determined, and ours (1.0) put the held-out shots'
+    time 0.37 s off: not knowing a value is no licence for one the observations reject."""
+    lo = np.array([a for a, _ in intervals], dtype=float)
+    hi = np.array([b for _, b in intervals], dtype=float)
+    return np.where(determined, fitted, np.clip(ours, lo, hi)).astype(float)
+
+
 def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) -> Calibration:
     """Search, polish, judge which parameters the observations determine, polish again."""
     s = settings or FitSettings()
@@ -354,11 +379,11 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
     probe = probe_sigma(problem, fitted, s)
     sigma_u = np.maximum.reduce([sp.jacobian, sp.bootstrap, found.near_spread, probe, profile])
     determined = sigma_u <= s.determined_below
+    u = world_values(fitted.u, problem.u0, determined, [(p.lo, p.hi) for p in prof])
     final = fitted
     if not determined.any():
-        final = nominal
+        final = nominal if np.array_equal(u, problem.u0) else problem.evaluate([u])[0]
     elif not determined.all():
-        u = np.where(determined, fitted.u, problem.u0)
         kept = tuple(n for n, d in zip(problem.names, determined, strict=True) if d)
         sub = problem.restricted(kept, problem.world(u))
         again = polish(sub, sub.evaluate([u[determined]])[0], s)

@@ -163,15 +163,50 @@ T_SLACK = 0.02
 """The same for the time at x = 3.25 (s): one control step."""
 
 
-def summarize(errors: list[ShotError]) -> Summary:
-    ok = [
-        e
-        for e in errors
-        if all(
-            math.isfinite(v)
-            for v in (e.observed_t, e.observed_y, e.before_t, e.after_t, e.before_y, e.after_y)
+def _read(e: ShotError) -> bool:
+    return all(
+        math.isfinite(v)
+        for v in (e.observed_t, e.observed_y, e.before_t, e.after_t, e.before_y, e.after_y)
+    )
+
+
+def by_stroke(errors: list[ShotError]) -> list[ShotError]:
+    """One row per stroke: the mean of its read shots' observed crossings against what each
+    world predicts for the stroke (a world predicts one crossing per stroke, the mean of its
+    rollouts). A single shot scatters about its stroke's mean by as much as a bounce's phase
+    moves it (in the slow world 0.05 s at the goal line, with 1 mm of ball placement); the
+    mean of a stroke's shots is what a table records and the chooser aims with."""
+    groups: dict[str, list[ShotError]] = {}
+    for e in errors:
+        if _read(e):
+            groups.setdefault(e.stroke, []).append(e)
+    out = []
+    for stroke, g in groups.items():
+        first = g[0]
+
+        def mean(attr: str, g: list[ShotError] = g) -> float:
+            return float(np.mean([getattr(e, attr) for e in g]))
+
+        out.append(
+            ShotError(
+                f"{stroke} ({len(g)} shots)",
+                stroke,
+                first.held_out,
+                mean("observed_t"),
+                mean("observed_y"),
+                first.before_t,
+                first.before_y,
+                first.after_t,
+                first.after_y,
+                mean("rms_before"),
+                mean("rms_after"),
+            )
         )
-    ]
+    return out
+
+
+def summarize(errors: list[ShotError]) -> Summary:
+    ok = [e for e in errors if _read(e)]
 
     def mean(vals: list[float]) -> float:
         return float(np.mean(np.abs(vals))) if vals else math.nan

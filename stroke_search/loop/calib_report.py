@@ -25,8 +25,8 @@ from batter.play.observations import Shot
 from batter.world.model import GOAL_LINE_X
 from batter.world.physics import PARAMETERS
 from stroke_search.engine.world_paths import Prediction
-from stroke_search.loop.calib_fit import Calibration
-from stroke_search.loop.calib_holdout import ShotError, Summary
+from stroke_search.loop.calib_fit import Calibration, held_at
+from stroke_search.loop.calib_holdout import ShotError, Summary, by_stroke, summarize
 
 DPI = 100
 OURS, FITTED, SEEN = "#888888", "#1f77b4", "#d62728"
@@ -163,6 +163,7 @@ def build_report(
     title: str,
 ) -> Path:
     out.mkdir(parents=True, exist_ok=True)
+    strokes = summarize(by_stroke([e for e in errors if e.held_out]))
     draw_top(shots, held, before, after, out / "paths_top.png")
     draw_time(shots, held, before, after, out / "paths_time.png")
     draw_errors(errors, out / "held_out.png")
@@ -171,7 +172,7 @@ def build_report(
         f"<td>{_f(p.nominal, 4)}</td><td>{_f(p.sigma, 3)}</td><td>{_f(p.sigma_jacobian, 3)}</td>"
         f"<td>{_f(p.sigma_bootstrap, 3)}</td><td>{_f(p.sigma_search, 3)}</td>"
         f"<td>{_f(p.sigma_probe, 3)}</td><td>{_f(p.sigma_profile, 3)}</td><td>{_f(p.interval[0], 4)} to {_f(p.interval[1], 4)}</td>"
-        f"<td>{'yes' if p.determined else '<b>no</b>: kept at ours'}</td></tr>"
+        f"<td>{'yes' if p.determined else '<b>no</b>: ' + held_at(p)}</td></tr>"
         for p in c.parameters
     )
     shot_rows = "".join(
@@ -200,7 +201,11 @@ def build_report(
 <p>{summary.read} of {summary.shots} held-out shots read. Mean |y error|
 {_f(summary.y_before * 100, 1)} cm before, {_f(summary.y_after * 100, 1)} cm after (worst
 {_f(summary.y_worst_after * 100, 1)} cm); mean |time error at x = 3.25|
-{_f(summary.t_before)} s before, {_f(summary.t_after)} s after (worst {_f(summary.t_worst_after)} s).</p>
+{_f(summary.t_before)} s before, {_f(summary.t_after)} s after (worst {_f(summary.t_worst_after)} s).
+Each held-out stroke's shots averaged ({strokes.read} strokes): |y error|
+{_f(strokes.y_before * 100, 1)} cm before, {_f(strokes.y_after * 100, 1)} cm after; |time error|
+{_f(strokes.t_before)} s before, {_f(strokes.t_after)} s after (worst {_f(strokes.t_worst_after)} s).
+A single shot also scatters about its stroke's mean, which no world predicts.</p>
 {_verdict(summary)}
 <img src="held_out.png" alt="held-out errors">
 <h2>Parameters</h2>

@@ -11,7 +11,13 @@ from batter.strokes.table import Stroke
 from batter.world.physics import WorldPhysics
 from stroke_search.engine.world_paths import Prediction, WorldRollouts
 from stroke_search.loop.calib_fit import Calibration, FitSettings, calibrate
-from stroke_search.loop.calib_holdout import ShotError, Summary, shot_errors, summarize
+from stroke_search.loop.calib_holdout import (
+    ShotError,
+    Summary,
+    by_stroke,
+    shot_errors,
+    summarize,
+)
 from stroke_search.loop.calib_problem import CalibrationProblem
 
 
@@ -28,6 +34,8 @@ class CalibrationRun:
     """Every shot's goal-line crossing, observed and predicted."""
     summary: Summary
     """Of the held-out shots."""
+    stroke_summary: Summary
+    """Of the held-out strokes, each the mean of its shots (``by_stroke``)."""
 
 
 def split_holdout(shots: list[Shot], spec: str) -> frozenset[str]:
@@ -73,5 +81,7 @@ def run_calibration(
     )
     before, after = every.predict([WorldPhysics(), c.world])
     errors = shot_errors(shots, set(held_out), before, after)
-    summary = summarize([e for e in errors if e.held_out])
-    return CalibrationRun(c, held_out, before, after, tuple(errors), summary)
+    held = [e for e in errors if e.held_out]
+    return CalibrationRun(
+        c, held_out, before, after, tuple(errors), summarize(held), summarize(by_stroke(held))
+    )

@@ -9,7 +9,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import optuna
 from optuna.exceptions import UpdateFinishedTrialError
 from optuna.trial import TrialState
@@ -415,13 +414,13 @@ def _measure_top(
     order = rank_candidates(costs, [bool(r.diverged.any()) for r in results], cfg.target_y)
     playable = [i for i in order if _playable(tables[i])]
     ranked: list[StrokeTable] = []
-    for rank, i in enumerate(playable):
-        t = tables[i]
-        name = f"search_{cfg.target}" if rank == 0 else f"search_{cfg.target}_{rank + 1}"
+    for place, i in enumerate(playable):
+        table = tables[i]
+        name = f"search_{cfg.target}" if place == 0 else f"search_{cfg.target}_{place + 1}"
         extra = {"trial": done[i].number, "params": params_of(done[i]).as_dict()}
-        provenance = {**t.provenance, **extra}
+        provenance = {**table.provenance, **extra}
         ranked.append(
-            dataclasses.replace(t, name=name, cost=_clean(costs[i]), provenance=provenance)
+            dataclasses.replace(table, name=name, cost=_clean(costs[i]), provenance=provenance)
         )
     return (
         ranked,
@@ -440,7 +439,9 @@ def rank_candidates(costs: list[CostTerms], diverged: list[bool], target_y: floa
     shipped stroke a search began from, and must not displace it."""
 
     def fails(c: CostTerms) -> bool:
-        return bool(own_problems(Standing("", c.total, c.mean_y, c.std_y, c.success_rate), target_y))
+        return bool(
+            own_problems(Standing("", c.total, c.mean_y, c.std_y, c.success_rate), target_y)
+        )
 
     kept = [i for i in range(len(costs)) if not diverged[i]]
     return sorted(kept, key=lambda i: (fails(costs[i]), costs[i].total, i))

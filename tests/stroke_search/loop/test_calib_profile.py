@@ -97,3 +97,16 @@ def test_a_single_spike_does_not_close_a_side():
     spiked = profiles(Valley(weak=WEAK, spike=spike), at, FitSettings())[1]
     assert spiked.lo == pytest.approx(clean.lo, abs=1e-6)
     assert any(abs(x - spike) < 1e-9 and r >= 1.0 for x, r in spiked.steps)
+
+
+def test_an_undetermined_parameter_stays_at_ours_unless_the_observations_rule_ours_out():
+    """The fitted world: the estimate where determined; ours where not and ours is allowed;
+    the allowed value nearest ours where the interval excludes it, on either side."""
+    from stroke_search.loop.calib_fit import world_values
+
+    fitted = np.array([0.30, 0.20, 0.70, 0.45])
+    ours = np.array([0.50, 0.50, 0.50, 0.50])
+    determined = np.array([True, False, False, False])
+    intervals = [(0.25, 0.35), (0.10, 0.60), (0.60, 0.90), (0.05, 0.30)]
+    u = world_values(fitted, ours, determined, intervals)
+    assert u.tolist() == pytest.approx([0.30, 0.50, 0.60, 0.30])
