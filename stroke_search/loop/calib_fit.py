@@ -35,7 +35,6 @@ from scipy.optimize import least_squares
 
 from batter.world.physics import PARAMETERS, WorldPhysics
 from stroke_search.loop.calib_problem import (
-    CAMERA_SIGMA,
     PRIOR_WIDTH,
     CalibrationProblem,
     Evaluation,
@@ -317,13 +316,13 @@ PROBE = 0.15
 
 
 def probe_sigma(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> np.ndarray:
-    """Unit-space sigma from the residuals' sum of squares in worlds ``PROBE`` either side of
+    """Unit-space sigma from the residuals' sum of squares (and their sigmas' penalties) in worlds ``PROBE`` either side of
     ``at``, each parameter alone (one batch): with a shot's worth of it as one sigma (see
     ``NEAR_SHOTS``), a quadratic through the probes says sigma = PROBE * sqrt(c / (n * d)), c
     the sum at the fit, n the shots, d the probes' mean rise. This is the curvature at the scale of the
     range, not of the roughness a finite difference of 2 % sees: a parameter whose probes
     rise by less than a shot's worth gets a sigma over PROBE, and is undetermined."""
-    c0 = float(np.sum(at.residuals**2))
+    c0 = float(np.sum(at.residuals**2 + at.penalty))
     us, owner = [], []
     for i in range(len(problem.names)):
         for sign in (-1.0, 1.0):
@@ -335,7 +334,7 @@ def probe_sigma(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> 
     rise = np.zeros(len(problem.names))
     count = np.zeros(len(problem.names))
     for i, e in zip(owner, problem.evaluate(us), strict=True):
-        rise[i] += max(float(np.sum(e.residuals**2)) - c0, 0.0)
+        rise[i] += max(float(np.sum(e.residuals**2 + e.penalty)) - c0, 0.0)
         count[i] += 1
     d = rise / np.maximum(count, 1)
     n = len(problem.shots)
@@ -388,7 +387,7 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
         sub = problem.restricted(kept, problem.world(u))
         again = polish(sub, sub.evaluate([u[determined]])[0], s)
         u[determined] = again.u
-        final = Evaluation(u, again.world, again.residuals, again.predictions)
+        final = Evaluation(u, again.world, again.residuals, again.predictions, again.scale)
     params = []
     for i, name in enumerate(problem.names):
         est = from_unit(name, fitted.u[i])
@@ -423,7 +422,7 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
         final,
         sp.singular_values,
         sp.weakest,
-        float(np.sqrt(np.mean(final.residuals**2)) * CAMERA_SIGMA),
+        final.rms_m,
         found.history,
         problem.evaluations,
         time.perf_counter() - t0,

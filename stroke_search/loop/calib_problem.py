@@ -3,12 +3,22 @@ positions a candidate world's rollouts predict at the same times.
 
 Parameters are fitted in a unit space: each maps its bounds onto 0..1, linearly or, for a
 factor (``Parameter.log``), logarithmically. The residuals are, for every sample of every
-fitted shot up to the first one past the goal line, the predicted minus the observed position
-over ``CAMERA_SIGMA`` (1 cm: a camera's error), x, y and z each (the prediction is the
-mean path of the world's rollouts, ``world_paths``); and one prior residual per
-parameter, its distance from our nominal value over ``PRIOR_WIDTH``. The prior is weak (a
-parameter is free to cross its whole range for a few centimetres of path), but it keeps a
-parameter that no observation moves at the value we have, instead of anywhere.
+fitted shot up to the first one past the goal line, the predicted minus the observed position,
+x, y and z each, over that sample's sigma (the prediction is the mean path of the world's
+rollouts, ``world_paths``); and one prior residual per parameter, its distance from our
+nominal value over ``PRIOR_WIDTH``. The prior is weak (a parameter is free to cross its whole
+range for a few centimetres of path), but it keeps a parameter that no observation moves at
+the value we have, instead of anywhere.
+
+A sample's sigma is the camera's error (``CAMERA_SIGMA``, 1 cm) and the world's own scatter
+there: an observed shot is one ball, the prediction the mean of a few, and after a bounce a
+millimetre of where the ball sat moves it by centimetres. Over the camera's sigma alone, the
+cost was that scatter's: in a slow world (bat restitution 0.15, servo 0.2; shot seed 11), the
+true world cost more than the fit's wrong ones under two of three sets of draws, and a world
+fitted to one set lost to the truth under the next (3.7 -> 7.7 against 4.4). Over the sigma
+with the scatter, the truth cost least under five of six sets of 4 or 16 draws. The log of
+each sigma over the camera's is added (``Evaluation.penalty``): with it the sum is the
+Gaussian likelihood's, so a world cannot buy a lower cost with a wider scatter.
 """
 
 from __future__ import annotations
@@ -78,14 +88,22 @@ class Evaluation:
     """Its parameters in unit space."""
     world: WorldPhysics
     residuals: np.ndarray
-    """Position errors over the camera's sigma (1), samples x (x, y, z) of every fitted shot
+    """Position errors over each sample's sigma (1), samples x (x, y, z) of every fitted shot
     in order."""
     predictions: dict[str, Prediction]
+    scale: np.ndarray | None = None
+    """Each residual's sigma over the camera's (1, at least 1); None: all 1."""
+
+    @property
+    def penalty(self) -> np.ndarray:
+        """Twice the log of each residual's scale: what a wider sigma costs (1)."""
+        return np.zeros_like(self.residuals) if self.scale is None else 2.0 * np.log(self.scale)
 
     @property
     def rms_m(self) -> float:
         """RMS position error of the fitted samples, per coordinate (m)."""
-        return float(np.sqrt(np.mean(self.residuals**2)) * CAMERA_SIGMA)
+        d = self.residuals if self.scale is None else self.residuals * self.scale
+        return float(np.sqrt(np.mean(d**2)) * CAMERA_SIGMA)
 
 
 class CalibrationProblem:
@@ -136,13 +154,26 @@ class CalibrationProblem:
         values = np.array([from_unit(n, x) for n, x in zip(self.names, u, strict=True)])
         return with_values(self.names, values, self.base)
 
-    def residuals_of(self, predictions: dict[str, Prediction]) -> np.ndarray:
-        """Position errors of the fitted shots' samples over the camera's sigma."""
-        parts = []
+    def residuals_of(self, predictions: dict[str, Prediction]) -> tuple[np.ndarray, np.ndarray]:
+        """Position errors of the fitted shots' samples over their sigmas, and those sigmas
+        over the camera's. A sample's variance is the camera's and (1 + 1/n) times the n
+        rollouts' variance there: the observed ball's own scatter about the world's mean, and
+        the mean's about the true one."""
+        parts, scales = [], []
         for s, k in zip(self.shots, self.keep, strict=True):
-            predicted = predictions[s.stroke].path.at(s.t[k])
-            parts.append(((predicted - s.position[k]) / CAMERA_SIGMA).ravel())
-        return np.concatenate(parts)
+            p = predictions[s.stroke]
+            t = s.t[k]
+            predicted = p.path.at(t)
+            n = len(p.members)
+            var = (
+                np.var(np.stack([m.at(t) for m in p.members]), axis=0, ddof=1)
+                if n > 1
+                else np.zeros_like(predicted)
+            )
+            sigma = np.sqrt(CAMERA_SIGMA**2 + (1.0 + 1.0 / n) * var)
+            parts.append(((predicted - s.position[k]) / sigma).ravel())
+            scales.append((sigma / CAMERA_SIGMA).ravel())
+        return np.concatenate(parts), np.concatenate(scales)
 
     def prior(self, u: np.ndarray) -> np.ndarray:
         return (np.asarray(u) - self.u0) / PRIOR_WIDTH
@@ -152,19 +183,23 @@ class CalibrationProblem:
         worlds = [self.world(u) for u in us]
         preds = self.rollouts.predict(worlds)
         self.evaluations += len(us)
-        return [
-            Evaluation(np.array(u, dtype=float), w, self.residuals_of(p), p)
-            for u, w, p in zip(us, worlds, preds, strict=True)
-        ]
+        out = []
+        for u, w, p in zip(us, worlds, preds, strict=True):
+            r, scale = self.residuals_of(p)
+            out.append(Evaluation(np.array(u, dtype=float), w, r, p, scale))
+        return out
 
     def robust_cost(self, e: Evaluation) -> float:
-        """The global search's cost: the mean capped squared residual, and the prior."""
+        """The global search's cost: the mean capped squared residual with its sigma's
+        penalty, and the prior."""
         r = e.residuals
-        return float(np.mean(np.minimum(r**2, ROBUST_CAP)) + np.sum(self.prior(e.u) ** 2) / len(r))
+        data = np.minimum(r**2, ROBUST_CAP) + e.penalty
+        return float(np.mean(data) + np.sum(self.prior(e.u) ** 2) / len(r))
 
     def stacked(self, e: Evaluation) -> np.ndarray:
-        """Data and prior residuals: what least squares minimises."""
-        return np.concatenate([e.residuals, self.prior(e.u)])
+        """Data residuals, the square roots of their sigmas' penalties, and the prior:
+        what least squares minimises (its sum of squares is the likelihood's)."""
+        return np.concatenate([e.residuals, np.sqrt(e.penalty), self.prior(e.u)])
 
     def jacobian(self, e: Evaluation, step: float) -> tuple[np.ndarray, list[Evaluation]]:
         """Forward differences of the stacked residuals at ``e``, all columns in one batch;

@@ -4,7 +4,8 @@ loop: calibrate, search in the fitted world, play the winner in the changed one.
 Three shipped strokes are fitted (search_center, search_right, search_y+0.35), three are held
 out (search_y+0.80, search_y-0.35, search_y-0.80), three shots each, seen by a camera with 1 cm
 of noise on every coordinate, each shot's ball placed within 1 mm (a field's own scatter). The
-fits here predict with 2 rollouts per stroke and world, the command's default is 4: CI's time.
+fits predict with the command's 4 rollouts per stroke and world: the fit weighs each sample by
+the rollouts' scatter there, and two rollouts' scatter is one number's worth of it.
 They fit the command's default parameters (``DEFAULT_PARAMS``). What is asserted is what the
 calibrated world predicts and which way each changed parameter moved.
 """
@@ -51,7 +52,7 @@ def _strokes(tables):
     return [tables[n] for n in FIT + HELD]
 
 
-def calibrated(changes: dict[str, float], rate: float, tables, draws: int = 2) -> CalibrationRun:
+def calibrated(changes: dict[str, float], rate: float, tables, draws: int = 4) -> CalibrationRun:
     world = changed_world(changes)
     shots = synthetic_shots(world, [tables[n] for n in FIT + HELD], 3, Camera(rate, 0.01), seed=7)
     held = split_holdout(shots, ",".join(HELD))
@@ -60,9 +61,7 @@ def calibrated(changes: dict[str, float], rate: float, tables, draws: int = 2) -
 
 @pytest.fixture(scope="module")
 def slow(tables):
-    # The command's own 4 draws: the loop below searches in this world, and a world fitted
-    # from 2 draws a stroke sends the search's winners 10 cm astray as often as not.
-    return calibrated(SLOW, 50.0, tables, draws=4)
+    return calibrated(SLOW, 50.0, tables)
 
 
 def _moved_toward(run: CalibrationRun, changes: dict[str, float]) -> None:
@@ -80,7 +79,7 @@ def test_slow_world(slow, tables):
     11 cm before): the goal of 0.05 s and 5 cm holds for some fits only (docs/calibration.md).
     What every one did is asserted: the timing error cut at least threefold, no held-out stroke
     worse than before, and y no worse than before by more than the camera's 1 cm. The default
-    four parameters do the same here (7.9 -> 5.5 cm, 0.97 -> 0.05 s, at 4 draws)."""
+    four parameters do the same here."""
     assert launch_ratio(changed_world(SLOW), _strokes(tables)) == pytest.approx(0.6, abs=0.05)
     c, s = slow.calibration, slow.summary
     assert c.fitted.rms_m < c.nominal.rms_m / 10  # 96 cm off in our world
