@@ -38,7 +38,7 @@ from stroke_search.engine.rollout import RolloutEngine
 from stroke_search.engine.world_paths import WorldRollouts
 from stroke_search.loop.calib_file import physics_json, write_physics
 from stroke_search.loop.calib_fit import FitSettings, held_at
-from stroke_search.loop.calib_holdout import shot_errors, summarize
+from stroke_search.loop.calib_holdout import by_stroke, shot_errors, summarize
 from stroke_search.loop.calib_report import build_report
 from stroke_search.loop.calib_run import run_calibration, split_holdout
 from stroke_search.loop.synthetic import Camera, changed_world, launch_ratio, synthetic_shots
@@ -64,9 +64,10 @@ def worlds(out: Path, trials: int) -> None:
     tables = {t.name: t for t in load_dir(DEFAULT_DIR)}
     rows = [
         "| world | off the bat | camera | changed | fitted (± sigma) | held-out y error, ours -> "
-        "fitted | held-out time error, ours -> fitted | the true world's own: y, time | "
+        "fitted | held-out time error, ours -> fitted | per held-out stroke (its shots "
+        "averaged): y, time, ours -> fitted | the true world's own: y, time; per stroke | "
         "fit RMS, ours -> fitted | s |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, (changes, rate, label) in WORLDS.items():
         world = changed_world(changes)
@@ -81,7 +82,9 @@ def worlds(out: Path, trials: int) -> None:
         # millimetre of where the ball sat).
         every = WorldRollouts([tables[n] for n in sorted(FIT + HELD)], DRAWS, JITTER, settings.seed)
         (own,) = every.predict([world])
-        truth = summarize([e for e in shot_errors(shots, set(held), own, own) if e.held_out])
+        own_errors = [e for e in shot_errors(shots, set(held), own, own) if e.held_out]
+        truth, truth_per = summarize(own_errors), summarize(by_stroke(own_errors))
+        per = r.stroke_summary
         d = out / name
         write_physics(d / "physics.json", physics_json(c, list(r.errors), s, {"world": changes}))
         build_report(d / "report", c, shots, set(held), r.before, r.after, list(r.errors), s, label)
@@ -97,8 +100,11 @@ def worlds(out: Path, trials: int) -> None:
             f"| {label} | {ratio:.2f}x | {rate:.0f} Hz | {', '.join(changes)} | {fitted}; the other "
             f"{len(others)} within 2 sigma of ours: {within} | {s.y_before * 100:.1f} -> "
             f"{s.y_after * 100:.1f} cm (worst {s.y_worst_after * 100:.1f}) | {s.t_before:.3f} -> "
-            f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {truth.y_after * 100:.1f} cm, "
-            f"{truth.t_after:.3f} s (worst {truth.t_worst_after:.3f}) | "
+            f"{s.t_after:.3f} s (worst {s.t_worst_after:.3f}) | {per.y_before * 100:.1f} -> "
+            f"{per.y_after * 100:.1f} cm, {per.t_before:.3f} -> {per.t_after:.3f} s (worst "
+            f"{per.t_worst_after:.3f}) | {truth.y_after * 100:.1f} cm, "
+            f"{truth.t_after:.3f} s (worst {truth.t_worst_after:.3f}); "
+            f"{truth_per.y_after * 100:.1f} cm, {truth_per.t_after:.3f} s | "
             f"{c.nominal.rms_m * 100:.1f} -> "
             f"{c.fitted.rms_m * 100:.1f} cm | {c.seconds:.0f} |"
         )
