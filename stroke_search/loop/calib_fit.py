@@ -25,6 +25,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -290,6 +291,8 @@ def spread(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> Sprea
     jac, _ = problem.jacobian(at, s.step)
     r = at.residuals
     n, p = len(r), len(problem.names)
+    # The data rows only: the penalty rows (the log of each sample's variance) move with the
+    # world's scatter, not with how its paths meet the shots, and the sigmas are of the fit.
     jd = jac[:n]
     s2 = float(np.sum(r**2) / max(n - p, 1))
     prior = np.eye(p) / PRIOR_WIDTH**2
@@ -316,12 +319,13 @@ PROBE = 0.15
 
 
 def probe_sigma(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> np.ndarray:
-    """Unit-space sigma from the residuals' sum of squares (and their sigmas' penalties) in worlds ``PROBE`` either side of
-    ``at``, each parameter alone (one batch): with a shot's worth of it as one sigma (see
-    ``NEAR_SHOTS``), a quadratic through the probes says sigma = PROBE * sqrt(c / (n * d)), c
-    the sum at the fit, n the shots, d the probes' mean rise. This is the curvature at the scale of the
-    range, not of the roughness a finite difference of 2 % sees: a parameter whose probes
-    rise by less than a shot's worth gets a sigma over PROBE, and is undetermined."""
+    """Unit-space sigma from the residuals' sum of squares (with their sigmas' penalties) in
+    worlds ``PROBE`` either side of ``at``, each parameter alone (one batch): with a shot's
+    worth of it as one sigma (see ``NEAR_SHOTS``), a quadratic through the probes says
+    sigma = PROBE * sqrt(c / (n * d)), c the sum at the fit, n the shots, d the probes' mean
+    rise. This is the curvature at the scale of the range, not of the roughness a finite
+    difference of 2 % sees: a parameter whose probes rise by less than a shot's worth gets a
+    sigma over PROBE, and is undetermined."""
     c0 = float(np.sum(at.residuals**2 + at.penalty))
     us, owner = [], []
     for i in range(len(problem.names)):
@@ -344,7 +348,7 @@ def probe_sigma(problem: CalibrationProblem, at: Evaluation, s: FitSettings) -> 
 
 def held_at(p: FittedParameter) -> str:
     """Where an undetermined parameter is held, in words."""
-    if p.value == p.nominal:
+    if math.isclose(p.value, p.nominal, rel_tol=1e-9):  # unit space round trips by an ulp
         return "kept at ours"
     return f"at {p.value:.4g}, the allowed value nearest ours ({p.nominal:.4g})"
 
@@ -387,7 +391,7 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
         sub = problem.restricted(kept, problem.world(u))
         again = polish(sub, sub.evaluate([u[determined]])[0], s)
         u[determined] = again.u
-        final = Evaluation(u, again.world, again.residuals, again.predictions, again.scale)
+        final = Evaluation(u, again.world, again.residuals, again.predictions, again.scatter)
     params = []
     for i, name in enumerate(problem.names):
         est = from_unit(name, fitted.u[i])

@@ -175,7 +175,9 @@ def by_stroke(errors: list[ShotError]) -> list[ShotError]:
     world predicts for the stroke (a world predicts one crossing per stroke, the mean of its
     rollouts). A single shot scatters about its stroke's mean by as much as a bounce's phase
     moves it (in the slow world 0.05 s at the goal line, with 1 mm of ball placement); the
-    mean of a stroke's shots is what a table records and the chooser aims with."""
+    mean of a stroke's shots is what a table records and the chooser aims with. A row's
+    ``held_out`` and predictions are its first shot's: pass the held-out shots or the fitted
+    ones, not both. A stroke none of whose shots was read has no row."""
     groups: dict[str, list[ShotError]] = {}
     for e in errors:
         if _read(e):

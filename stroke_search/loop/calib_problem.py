@@ -17,7 +17,7 @@ cost was that scatter's: in a slow world (bat restitution 0.15, servo 0.2; shot 
 true world cost more than the fit's wrong ones under two of three sets of draws, and a world
 fitted to one set lost to the truth under the next (3.7 -> 7.7 against 4.4). Over the sigma
 with the scatter, the truth cost least under five of six sets of 4 or 16 draws. The log of
-each sigma over the camera's is added (``Evaluation.penalty``): with it the sum is the
+each variance over the camera's is added (``Evaluation.penalty``): with it the sum is the
 Gaussian likelihood's, so a world cannot buy a lower cost with a wider scatter.
 """
 
@@ -91,18 +91,20 @@ class Evaluation:
     """Position errors over each sample's sigma (1), samples x (x, y, z) of every fitted shot
     in order."""
     predictions: dict[str, Prediction]
-    scale: np.ndarray | None = None
-    """Each residual's sigma over the camera's (1, at least 1); None: all 1."""
+    scatter: np.ndarray | None = None
+    """Each residual's variance beyond the camera's, over the camera's (1, at least 0): its
+    sigma is the camera's times sqrt(1 + scatter). None: all 0."""
 
     @property
     def penalty(self) -> np.ndarray:
-        """Twice the log of each residual's scale: what a wider sigma costs (1)."""
-        return np.zeros_like(self.residuals) if self.scale is None else 2.0 * np.log(self.scale)
+        """The log of each residual's variance over the camera's, what a wider sigma costs (1):
+        with it the sum of squares is the Gaussian likelihood's (up to a constant)."""
+        return np.zeros_like(self.residuals) if self.scatter is None else np.log1p(self.scatter)
 
     @property
     def rms_m(self) -> float:
         """RMS position error of the fitted samples, per coordinate (m)."""
-        d = self.residuals if self.scale is None else self.residuals * self.scale
+        d = self.residuals if self.scatter is None else self.residuals * np.sqrt(1.0 + self.scatter)
         return float(np.sqrt(np.mean(d**2)) * CAMERA_SIGMA)
 
 
@@ -155,11 +157,12 @@ class CalibrationProblem:
         return with_values(self.names, values, self.base)
 
     def residuals_of(self, predictions: dict[str, Prediction]) -> tuple[np.ndarray, np.ndarray]:
-        """Position errors of the fitted shots' samples over their sigmas, and those sigmas
-        over the camera's. A sample's variance is the camera's and (1 + 1/n) times the n
-        rollouts' variance there: the observed ball's own scatter about the world's mean, and
-        the mean's about the true one."""
-        parts, scales = [], []
+        """Position errors of the fitted shots' samples over their sigmas, and each sample's
+        variance beyond the camera's over the camera's (``Evaluation.scatter``). A sample's
+        variance is the camera's and (1 + 1/n) times the n rollouts' variance there: the
+        observed ball's own scatter about the world's mean, and the mean's about the true
+        one."""
+        parts, scatters = [], []
         for s, k in zip(self.shots, self.keep, strict=True):
             p = predictions[s.stroke]
             t = s.t[k]
@@ -170,10 +173,12 @@ class CalibrationProblem:
                 if n > 1
                 else np.zeros_like(predicted)
             )
-            sigma = np.sqrt(CAMERA_SIGMA**2 + (1.0 + 1.0 / n) * var)
-            parts.append(((predicted - s.position[k]) / sigma).ravel())
-            scales.append((sigma / CAMERA_SIGMA).ravel())
-        return np.concatenate(parts), np.concatenate(scales)
+            extra = (1.0 + 1.0 / n) * var / CAMERA_SIGMA**2
+            parts.append(
+                ((predicted - s.position[k]) / (CAMERA_SIGMA * np.sqrt(1.0 + extra))).ravel()
+            )
+            scatters.append(extra.ravel())
+        return np.concatenate(parts), np.concatenate(scatters)
 
     def prior(self, u: np.ndarray) -> np.ndarray:
         return (np.asarray(u) - self.u0) / PRIOR_WIDTH
@@ -185,8 +190,8 @@ class CalibrationProblem:
         self.evaluations += len(us)
         out = []
         for u, w, p in zip(us, worlds, preds, strict=True):
-            r, scale = self.residuals_of(p)
-            out.append(Evaluation(np.array(u, dtype=float), w, r, p, scale))
+            r, scatter = self.residuals_of(p)
+            out.append(Evaluation(np.array(u, dtype=float), w, r, p, scatter))
         return out
 
     def robust_cost(self, e: Evaluation) -> float:

@@ -101,7 +101,8 @@ def _side(
         else:
             end = problem.evaluate([u.copy()])[0]
         r = (
-            problem.robust_cost(Evaluation(u.copy(), end.world, end.residuals, {}, end.scale)) - c0
+            problem.robust_cost(Evaluation(u.copy(), end.world, end.residuals, {}, end.scatter))
+            - c0
         ) / unit
         seen.append((x, r))
         if r >= 1.0 and first_over is None:

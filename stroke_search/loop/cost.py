@@ -124,15 +124,24 @@ def _outside_mouth(mean_y: float, std_y: float) -> float:
 
 def rollout_costs(r: RolloutResult, target_y: float, w: CostWeights | None = None) -> np.ndarray:
     """One cost per rollout, for pruners that compare trials rollout by rollout (the same
-    draw k in every trial): the rollout's own goal-line error and penalties. Their mean
-    weighs the spread less than ``stroke_cost`` does (|y - target| averages to the bias plus
-    about 0.8 spreads), which ranks candidates alike."""
+    draw k in every trial): the rollout's own goal-line error and penalties, and an equal
+    share of the tail past the posts where that exceeds the rollouts' miss rate (as
+    ``stroke_cost`` charges it). Their mean weighs the spread less than ``stroke_cost`` does
+    (|y - target| averages to the bias plus about 0.8 spreads), which ranks candidates alike."""
     w = w or CostWeights()
     y = r.cross_y[:, GOAL_LINE]
     speed = np.where(np.isfinite(r.speed), r.speed, 0.0)
+    reached = np.isfinite(y)
+    missed = r.outcome != SCORED
+    tail = (
+        _outside_mouth(float(np.mean(y[reached])), float(np.std(y[reached])))
+        if reached.any()
+        else 0.0
+    )
     return (
-        np.where(np.isfinite(y), np.abs(y - target_y), w.unreached)
-        + w.miss_weight * (r.outcome != SCORED)
+        np.where(reached, np.abs(y - target_y), w.unreached)
+        + w.miss_weight * missed
+        + w.miss_weight * max(0.0, tail - float(np.mean(missed)))
         + w.no_contact_weight * (r.outcome == NO_CONTACT)
         + w.early_weight * r.early_contact
         + w.floor_weight * (r.floor_contact > 0)

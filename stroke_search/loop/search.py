@@ -367,11 +367,12 @@ def _measure_top(
     world: WorldPhysics | None = None,
 ) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams], int]:
     """Measure the best trials again under fresh noise draws, from the pose the robot waits
-    in (``engine.rest``), and rank them by that: what is ranked is what will be played.
-    The trials the search started from (``--warm-start``) are measured with them, whatever
-    their cost in the search, so the winner is never worse, measured the same way, than a
-    stroke the search was given. Candidates none of whose rollouts reached the goal line or
-    scored are left out."""
+        in (``engine.rest``), and rank them by that (``rank_candidates``: those that pass the
+    verdict's own tests first, then by cost): what is ranked is what will be played.
+        The trials the search started from (``--warm-start``) are measured with them, whatever
+        their cost in the search, so the winner is never worse, measured the same way, than a
+        stroke the search was given. Candidates none of whose rollouts reached the goal line or
+        scored are left out."""
     complete = [t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None]
     done = sorted(complete, key=lambda t: t.value)[: cfg.top_k]  # type: ignore[arg-type, return-value]
     # A few lucky rollouts can push a warm start out of the top by the search's own cost.

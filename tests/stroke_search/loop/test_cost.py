@@ -82,3 +82,16 @@ def test_a_stroke_near_a_post_pays_its_tail_though_every_rollout_scored():
     # The same spread about the mouth's middle: no tail worth a cent.
     safe = stroke_cost(result([y - 0.9 for y in ys]), 0.0)
     assert safe.miss < 1e-9
+
+
+def test_rollout_costs_carry_the_tail_a_pruner_must_see():
+    """Per rollout, each pays an equal share of the tail past the posts that the rollouts'
+    own miss rate does not show: their mean's miss charge is the stroke's."""
+    from stroke_search.loop.cost import rollout_costs
+
+    near_post = result(list(np.linspace(0.82, 0.98, 8)))
+    safe = result([y - 0.9 for y in np.linspace(0.82, 0.98, 8)])
+    c = stroke_cost(near_post, 0.9)
+    extra = rollout_costs(near_post, 0.9) - rollout_costs(safe, 0.0)
+    assert np.allclose(extra, c.miss)
+    assert c.miss > 0.1
