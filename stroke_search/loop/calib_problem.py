@@ -15,7 +15,7 @@ there: an observed shot is one ball, the prediction the mean of a few, and after
 millimetre of where the ball sat moves it by centimetres. Over the camera's sigma alone, the
 cost was that scatter's: in a slow world (bat restitution 0.15, servo 0.2; shot seed 11), the
 true world cost more than the fit's wrong ones under two of three sets of draws, and a world
-fitted to one set lost to the truth under the next (3.7 -> 7.7 against 4.4). Over the sigma
+fitted to one set lost to the truth under the next (3.7 -> 8.0 against 4.4). Over the sigma
 with the scatter, the truth cost least under five of six sets of 4 or 16 draws. The log of
 each variance over the camera's is added (``Evaluation.penalty``): with it the sum is the
 Gaussian likelihood's, so a world cannot buy a lower cost with a wider scatter.
