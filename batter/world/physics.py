@@ -13,7 +13,8 @@ field) and writes a physics file; ``batter-play --physics`` plays in it and
 ``world`` is what a game or a rollout is built from. ``parameters`` says, per parameter the
 calibration knows, its value in ``world``, our nominal value, its one-sigma uncertainty (in the
 parameter's own unit), and whether the observations determined it (an undetermined parameter
-keeps its nominal value, or the value nearest it that the observations allow). The rest records how the fit went; readers here ignore it.
+keeps its nominal value, or the value nearest it that the observations allow). The rest
+records how the fit went; readers here ignore it.
 """
 
 from __future__ import annotations

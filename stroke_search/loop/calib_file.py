@@ -30,7 +30,7 @@ from typing import Any
 from batter.base.atomic import write_json
 from batter.world.physics import FORMAT, PARAMETERS, VERSION, contacts_to_json
 from stroke_search.loop.calib_fit import Calibration
-from stroke_search.loop.calib_holdout import ShotError, Summary, by_stroke, summarize
+from stroke_search.loop.calib_holdout import ShotError, Summary, held_out_per_stroke
 
 
 def _num(v: float) -> float | None:
@@ -105,7 +105,7 @@ def physics_json(
         },
         "shots": shots,
         "held_out": _summary(held),
-        "held_out_per_stroke": _summary(summarize(by_stroke([e for e in errors if e.held_out]))),
+        "held_out_per_stroke": _summary(held_out_per_stroke(errors)),
     }
 
 

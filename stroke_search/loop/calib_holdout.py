@@ -207,6 +207,11 @@ def by_stroke(errors: list[ShotError]) -> list[ShotError]:
     return out
 
 
+def held_out_per_stroke(errors: list[ShotError]) -> Summary:
+    """The summary of the held-out strokes among ``errors``, each its shots averaged."""
+    return summarize(by_stroke([e for e in errors if e.held_out]))
+
+
 def summarize(errors: list[ShotError]) -> Summary:
     ok = [e for e in errors if _read(e)]
 

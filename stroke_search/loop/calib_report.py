@@ -26,7 +26,7 @@ from batter.world.model import GOAL_LINE_X
 from batter.world.physics import PARAMETERS
 from stroke_search.engine.world_paths import Prediction
 from stroke_search.loop.calib_fit import Calibration, held_at
-from stroke_search.loop.calib_holdout import ShotError, Summary, by_stroke, summarize
+from stroke_search.loop.calib_holdout import ShotError, Summary, held_out_per_stroke
 
 DPI = 100
 OURS, FITTED, SEEN = "#888888", "#1f77b4", "#d62728"
@@ -163,7 +163,7 @@ def build_report(
     title: str,
 ) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    strokes = summarize(by_stroke([e for e in errors if e.held_out]))
+    strokes = held_out_per_stroke(errors)
     draw_top(shots, held, before, after, out / "paths_top.png")
     draw_time(shots, held, before, after, out / "paths_time.png")
     draw_errors(errors, out / "held_out.png")

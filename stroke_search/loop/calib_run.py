@@ -14,7 +14,7 @@ from stroke_search.loop.calib_fit import Calibration, FitSettings, calibrate
 from stroke_search.loop.calib_holdout import (
     ShotError,
     Summary,
-    by_stroke,
+    held_out_per_stroke,
     shot_errors,
     summarize,
 )
@@ -81,7 +81,7 @@ def run_calibration(
     )
     before, after = every.predict([WorldPhysics(), c.world])
     errors = shot_errors(shots, set(held_out), before, after)
-    held = [e for e in errors if e.held_out]
+    summary = summarize([e for e in errors if e.held_out])
     return CalibrationRun(
-        c, held_out, before, after, tuple(errors), summarize(held), summarize(by_stroke(held))
+        c, held_out, before, after, tuple(errors), summary, held_out_per_stroke(errors)
     )

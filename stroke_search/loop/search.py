@@ -40,7 +40,7 @@ from stroke_search.loop.study import (
     open_study,
 )
 from stroke_search.loop.targets import parse_target
-from stroke_search.loop.verdict import Standing, Verdict, own_problems
+from stroke_search.loop.verdict import Verdict, own_problems, standing_of
 
 __all__ = [
     "SearchConfig",
@@ -367,12 +367,12 @@ def _measure_top(
     world: WorldPhysics | None = None,
 ) -> tuple[list[StrokeTable], list[RolloutResult], list[StrokeParams], int]:
     """Measure the best trials again under fresh noise draws, from the pose the robot waits
-        in (``engine.rest``), and rank them by that (``rank_candidates``: those that pass the
+    in (``engine.rest``), and rank them by that (``rank_candidates``: those that pass the
     verdict's own tests first, then by cost): what is ranked is what will be played.
-        The trials the search started from (``--warm-start``) are measured with them, whatever
-        their cost in the search, so the winner is never worse, measured the same way, than a
-        stroke the search was given. Candidates none of whose rollouts reached the goal line or
-        scored are left out."""
+    The trials the search started from (``--warm-start``) are measured with them, whatever
+    their cost in the search, so the winner is never worse, measured the same way, than a
+    stroke the search was given. Candidates none of whose rollouts reached the goal line or
+    scored are left out."""
     complete = [t for t in study.trials if t.state == TrialState.COMPLETE and t.value is not None]
     done = sorted(complete, key=lambda t: t.value)[: cfg.top_k]  # type: ignore[arg-type, return-value]
     # A few lucky rollouts can push a warm start out of the top by the search's own cost.
@@ -439,13 +439,9 @@ def rank_candidates(costs: list[CostTerms], diverged: list[bool], target_y: floa
     weighs misses heavily, a stroke that lands 11 cm inside its target can cost less than the
     shipped stroke a search began from, and must not displace it."""
 
-    def fails(c: CostTerms) -> bool:
-        return bool(
-            own_problems(Standing("", c.total, c.mean_y, c.std_y, c.success_rate), target_y)
-        )
-
+    fails = [bool(own_problems(standing_of("", c), target_y)) for c in costs]
     kept = [i for i in range(len(costs)) if not diverged[i]]
-    return sorted(kept, key=lambda i: (fails(costs[i]), costs[i].total, i))
+    return sorted(kept, key=lambda i: (fails[i], costs[i].total, i))
 
 
 def _playable(t: StrokeTable) -> bool:

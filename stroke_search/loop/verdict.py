@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from stroke_search.engine.outcomes import RolloutResult
-from stroke_search.loop.cost import stroke_cost
+from stroke_search.loop.cost import CostTerms, stroke_cost
 
 ON_TARGET = 0.10
 """A winner may land this far from its target and count as on target (m): less than the
@@ -35,7 +35,11 @@ class Standing:
 
 
 def standing(name: str, r: RolloutResult, target_y: float) -> Standing:
-    c = stroke_cost(r, target_y)
+    return standing_of(name, stroke_cost(r, target_y))
+
+
+def standing_of(name: str, c: CostTerms) -> Standing:
+    """A stroke's standing from its cost terms, already computed."""
     return Standing(name, c.total, c.mean_y, c.std_y, c.success_rate)
 
 
