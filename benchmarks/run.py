@@ -69,19 +69,27 @@ def bench_world() -> None:
 
 
 def bench_robot() -> None:
+    from batter.strokes.table import default_dir
+    from batter.world.challenges import CHALLENGES
+
     level = get_level("hard")
-    tables = load_dir()
-    rates, compute = [], []
-    for seed in range(3):
-        r = Game(level, Robot(tables, level), seed=seed).run()
-        rates.append(r.sim_time / r.wall_time)
-        compute.append(r.compute_times)
-    c = np.concatenate(compute) * 1e3
-    emit("game_robot_hard_realtime", max(rates), "x")
-    emit("controller_compute_p50", float(np.percentile(c, 50)), "ms")
-    emit("controller_compute_p99", float(np.percentile(c, 99)), "ms")
-    emit("controller_compute_max", float(c.max()), "ms")
-    emit("controller_steps_over_20ms", float(np.sum(c > 20.0)), "steps")
+    # The plain game with the default set, and every challenge at once with its set, the
+    # largest the robot plays (its chooser's work grows with the strokes).
+    for suffix, name in (("", "none"), ("_all", "all")):
+        tables = load_dir(default_dir(name))
+        rates, compute = [], []
+        for seed in range(3):
+            robot = Robot(tables, level)
+            r = Game(level, robot, seed=seed, challenge=CHALLENGES[name]).run()
+            rates.append(r.sim_time / r.wall_time)
+            compute.append(r.compute_times)
+        c = np.concatenate(compute) * 1e3
+        emit(f"game_robot_hard_realtime{suffix}", max(rates), "x")
+        emit(f"controller_compute_p50{suffix}", float(np.percentile(c, 50)), "ms")
+        emit(f"controller_compute_p99{suffix}", float(np.percentile(c, 99)), "ms")
+        emit(f"controller_compute_max{suffix}", float(c.max()), "ms")
+        emit(f"controller_steps_over_20ms{suffix}", float(np.sum(c > 20.0)), "steps")
+        emit(f"strokes_played{suffix}", float(len(tables)), "strokes")
 
 
 def _rollout_rate(threads: int, nbatch: int = 64, nstep: int = 500) -> tuple[float, float]:

@@ -10,13 +10,14 @@ to zero at the same rate. The chooser steps that rate-limited offset through the
 timeline (when the ball enters each goalie's zone, from its table), starting from the offset
 observed now.
 
-Clearance = distance from the path to the box's y-interval, minus the ball's radius, minus
-``sigma_k`` times the spread of that distance, taken as the worst over the time the ball needs
-to pass the box and the crossing time's spread. The spread is the stroke's measured spread at
-that line and, where the robot says how well it knows a goalie (``SineSpread``), the standard
-error of the goalie's predicted corner, ``pred_k`` times over, the two independent: a fit of
-half a period, or one bent by a heavy-tailed camera, is trusted only as far as its own
-covariance says. The goal mouth counts as one more obstacle: its clearance is how far inside
+Clearance = distance from the path to the box's y-interval, taken as the worst over the time
+the ball needs to pass the box, minus the ball's radius, minus ``sigma_k`` times the spread of
+that distance. Three independent errors make that spread, added in quadrature: the stroke's
+measured spread at that line; its crossing time's spread times the goalie's speed there (a
+ball 0.1 s late meets a goalie at full speed 9 cm further on); and, where the robot says how
+well it knows a goalie (``SineSpread``), the standard error of the goalie's predicted corner,
+``pred_k`` times over: a fit of half a period, or one bent by a heavy-tailed camera, is trusted
+only as far as its own covariance says. The goal mouth counts as one more obstacle: its clearance is how far inside
 the mouth the ball's centre crosses the goal line, less ``sigma_k`` spreads there, so that a
 stroke the robot has learned goes wide in this game is not played for its open path.
 """
@@ -166,16 +167,22 @@ class Chooser:
         k = self.sigma_k * caution
         at_cross = self.chase_offsets(t, sine, offset_now)
         tc = t + self.t_cross
-        window = self.passage + k * self.t_std
         worst = np.full((ns, 3), np.inf)
         for sgn in (-1.0, 0.0, 1.0):
-            ts = tc + sgn * window
+            ts = tc + sgn * self.passage
             corner = np.column_stack([sine(i, ts[:, i]) for i in range(3)]) + at_cross
             worst = np.minimum(worst, _gap(self.line_y, corner, corner + GOALIE_SIZE[1]))
-        spread = self.y_std
+        # A ball early or late by dt meets a goalie that has moved by its speed times dt there:
+        # the crossing time's spread is a spread of the gap, independent of the path's own.
+        h = 0.5 * CONTROL_DT
+        speed = np.column_stack(
+            [np.abs(sine(i, tc[:, i] + h) - sine(i, tc[:, i] - h)) / (2 * h) for i in range(3)]
+        )
+        variance = self.y_std**2 + (speed * self.t_std) ** 2
         if sine_std is not None and self.pred_k > 0:
             pred_std = np.column_stack([sine_std(i, tc[:, i]) for i in range(3)])
-            spread = np.hypot(spread, self.pred_k * pred_std)
+            variance = variance + (self.pred_k * pred_std) ** 2
+        spread = np.sqrt(variance)
         # A prediction of unknown error clears nothing, however little caution is asked for.
         margin = np.full(spread.shape, np.inf)
         np.multiply(k, spread, out=margin, where=np.isfinite(spread))

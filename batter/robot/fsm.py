@@ -50,8 +50,11 @@ class RobotConfig:
     """Largest joint speed at a transition (rad/s)."""
     threshold: float = 0.03
     """Least clearance worth a shot (m)."""
-    sigma_k: float = 1.0
-    """Spreads of the stroke tables counted into a clearance (1)."""
+    sigma_k: float = 1.25
+    """Spreads of a clearance counted against it (1). Chosen on tuning seeds 20000 to 20499
+    (``all`` on hard, balls blocked + unplayed): 37 + 3 at 1.0, 28 + 11 at 1.25, 17 + 24 at
+    1.5 with the nine strokes of that set; 23 + 4 at 1.25 with its thirteen. Blocks fall one
+    by one, where time runs out in a long wait for a hole several balls go at once."""
     pred_k: float = 2.0
     """Standard errors of a goalie fit's prediction counted, with the stroke's spread, into
     that spread (1): the fits' errors 1.4 s ahead run to about 3 standard errors in 1 %."""

@@ -1,8 +1,12 @@
 """The strokes a game plays with, from several directories or files mixed in order.
 
 ``batter-play --strokes A B C`` loads A, then B, then C. A later table replaces an earlier one
-of the same name or the same target (goal-line y it was searched for), and says so. Two tables
-of one name in one source are an error naming both files. The robot waits in one rest pose
+of the same name, the same target (goal-line y it was searched for) or the same stroke (poses
+and frames: a search for a new target may find another target's stroke the best it has), and
+says so. Two tables of one name in one source are an error naming both files; two of one
+stroke in one source play once, under the first name, and that is said too: the robot learns a
+stroke's bias in a game from its balls, and a stroke under two names would learn it twice over
+from half the balls. The robot waits in one rest pose
 between shots and every table's timing counts from it, so a mix of rest poses is refused with
 the command that re-measures the odd table from the others' pose.
 """
@@ -65,6 +69,11 @@ def _same_target(a: StrokeTable, b: StrokeTable) -> bool:
     return a.target_y is not None and b.target_y is not None and abs(a.target_y - b.target_y) < 1e-9
 
 
+def same_stroke(a: StrokeTable, b: StrokeTable) -> bool:
+    """Whether two tables play the very same setpoints (their names and targets aside)."""
+    return a.waypoints == b.waypoints and a.frames == b.frames and a.hold_frames == b.hold_frames
+
+
 def load_set(sources: list[Path]) -> StrokeSet:
     """The mix of ``sources`` (stroke directories or table files), later ones first."""
     if not sources:
@@ -79,11 +88,21 @@ def load_set(sources: list[Path]) -> StrokeSet:
                 raise StrokeSetError(
                     f"two stroke tables named {t.name!r}: {mine[t.name].path} and {path}"
                 )
+            twin = next((e for e in mine.values() if same_stroke(e.table, t)), None)
+            if twin is not None:
+                replaced.append(
+                    f"{path} is the same stroke as {twin.path}: played once, as {twin.table.name}"
+                )
+                continue
             mine[t.name] = LoadedTable(t, path)
         for new in mine.values():
             keep = []
             for old in entries:
-                if old.table.name == new.table.name or _same_target(old.table, new.table):
+                if (
+                    old.table.name == new.table.name
+                    or _same_target(old.table, new.table)
+                    or same_stroke(old.table, new.table)
+                ):
                     replaced.append(f"{new.path} replaces {old.path}")
                 else:
                     keep.append(old)

@@ -99,3 +99,23 @@ def test_a_threshold_given_to_choose_replaces_the_choosers_own():
     assert c.choose(0.0, goalies, np.zeros(3), caution=0.0) is None
     assert c.choose(0.0, goalies, np.zeros(3), caution=0.0, threshold=least - 1e-3) is not None
     assert c.choose(0.0, goalies, np.zeros(3), caution=0.0, threshold=least + 1e-3) is None
+
+
+def test_a_crossing_times_spread_counts_as_the_goalies_speed_times_it():
+    # Goalie 1 moves at 0.5 m/s and the ball is due 0.3 m past its box's edge; the others are
+    # far away. The crossing time's 0.1 s spread is 5 cm of the gap there, added in quadrature
+    # to the path's 3 cm: 1.25 * 5.83 cm more margin than a punctual ball needs.
+    def moving(i, times):
+        return 0.5 * (times - 1.0) - 0.8 if i == 0 else np.full(len(times), 5.0)
+
+    punctual = table("punctual", [0.0] * 4, y_std=0.03, t_std=0.0)
+    spread = table("spread", [0.0] * 4, y_std=0.03, t_std=0.1)
+    c = Chooser([punctual, spread], 0.0, **{**OURS, "sigma_k": 1.25})
+    shots = {s.stroke: s for s in c.evaluate(0.0, moving, np.zeros(3))}
+    want = 1.25 * (np.hypot(0.03, 0.05) - 0.03)
+    assert shots["punctual"].per_goalie[0] - shots["spread"].per_goalie[0] == pytest.approx(
+        want, rel=1e-6
+    )
+    # A goalie that stands still makes the time spread cost nothing.
+    still_shots = c.evaluate(0.0, still([-0.8, 5.0, 5.0]), np.zeros(3))
+    assert still_shots[0].per_goalie[0] == pytest.approx(still_shots[1].per_goalie[0])

@@ -126,3 +126,34 @@ def test_a_tables_own_words_reach_the_terminal_tamed(tmp_path):
     assert "\n" not in line and "\x1b" not in line and "\r" not in line
     assert "two\\nlines \\x1b[31mred\\r" in line
     assert len(line) < len(str(bad)) + SHOWN_CHARS + 100
+
+
+def test_one_stroke_under_two_names_plays_once(tmp_path):
+    # A search for a new target may write another target's stroke as its best.
+    twin = copy_table(
+        DEFAULT_DIR / "search_left.json",
+        tmp_path / "new" / "search_y+0.55.json",
+        name="search_y+0.55",
+        target_y=0.55,
+    )
+    s = load_set([DEFAULT_DIR, twin.parent])
+    names = {e.table.name for e in s.entries}
+    assert "search_y+0.55" in names and "search_left" not in names
+    assert s.replaced == (f"{twin} replaces {DEFAULT_DIR / 'search_left.json'}",)
+    # In one source: the first by file name plays, and the other is named.
+    both = tmp_path / "both"
+    a = copy_table(DEFAULT_DIR / "search_left.json", both / "a.json")
+    b = copy_table(twin, both / "b.json")
+    one = load_set([both])
+    assert [e.path for e in one.entries] == [a]
+    assert one.replaced == (f"{b} is the same stroke as {a}: played once, as search_left",)
+    # A stroke one frame longer is another stroke.
+    frames = json.loads(a.read_text())["frames"]
+    c = copy_table(
+        a,
+        tmp_path / "c" / "c.json",
+        name="other",
+        target_y=0.55,
+        frames={**frames, "stroke": frames["stroke"] + 1},
+    )
+    assert len(load_set([both, c.parent]).entries) == 2
