@@ -69,6 +69,7 @@ def bench_world() -> None:
 
 
 def bench_robot() -> None:
+    from batter.strokes.mix import load_set
     from batter.strokes.table import default_dir
     from batter.world.challenges import CHALLENGES
 
@@ -76,7 +77,7 @@ def bench_robot() -> None:
     # The plain game with the default set, and every challenge at once with its set, the
     # largest the robot plays (its chooser's work grows with the strokes).
     for suffix, name in (("", "none"), ("_all", "all")):
-        tables = load_dir(default_dir(name))
+        tables = load_set([default_dir(name)]).tables
         rates, compute = [], []
         for seed in range(3):
             robot = Robot(tables, level)
@@ -89,7 +90,7 @@ def bench_robot() -> None:
         emit(f"controller_compute_p99{suffix}", float(np.percentile(c, 99)), "ms")
         emit(f"controller_compute_max{suffix}", float(c.max()), "ms")
         emit(f"controller_steps_over_20ms{suffix}", float(np.sum(c > 20.0)), "steps")
-        emit(f"strokes_played{suffix}", float(len(tables)), "strokes")
+        emit(f"strokes_loaded{suffix}", float(len(tables)), "strokes")
 
 
 def _rollout_rate(threads: int, nbatch: int = 64, nstep: int = 500) -> tuple[float, float]:

@@ -13,11 +13,13 @@ observed now.
 Clearance = distance from the path to the box's y-interval, taken as the worst over the time
 the ball needs to pass the box, minus the ball's radius, minus ``sigma_k`` times the spread of
 that distance. Three independent errors make that spread, added in quadrature: the stroke's
-measured spread at that line; its crossing time's spread times the goalie's speed there (a
-ball 0.1 s late meets a goalie at full speed 9 cm further on); and, where the robot says how
+measured spread at that line; its crossing time's spread times the goalie's sine speed there
+(a ball 0.1 s late meets a goalie at full speed 9 cm further on); and, where the robot says how
 well it knows a goalie (``SineSpread``), the standard error of the goalie's predicted corner,
 ``pred_k`` times over: a fit of half a period, or one bent by a heavy-tailed camera, is trusted
-only as far as its own covariance says. The goal mouth counts as one more obstacle: its clearance is how far inside
+only as far as its own covariance says. The timing's part is linear in the sine's speed: the
+chase offset is taken at the table's crossing time, and at a turning point, where the speed
+is nought, 0.13 s of timing spread moves a goalie on hard by 1.5 cm, which it leaves out. The goal mouth counts as one more obstacle: its clearance is how far inside
 the mouth the ball's centre crosses the goal line, less ``sigma_k`` spreads there, so that a
 stroke the robot has learned goes wide in this game is not played for its open path.
 """
@@ -168,16 +170,16 @@ class Chooser:
         at_cross = self.chase_offsets(t, sine, offset_now)
         tc = t + self.t_cross
         worst = np.full((ns, 3), np.inf)
+        sines = []
         for sgn in (-1.0, 0.0, 1.0):
             ts = tc + sgn * self.passage
-            corner = np.column_stack([sine(i, ts[:, i]) for i in range(3)]) + at_cross
+            sines.append(np.column_stack([sine(i, ts[:, i]) for i in range(3)]))
+            corner = sines[-1] + at_cross
             worst = np.minimum(worst, _gap(self.line_y, corner, corner + GOALIE_SIZE[1]))
         # A ball early or late by dt meets a goalie that has moved by its speed times dt there:
-        # the crossing time's spread is a spread of the gap, independent of the path's own.
-        h = 0.5 * CONTROL_DT
-        speed = np.column_stack(
-            [np.abs(sine(i, tc[:, i] + h) - sine(i, tc[:, i] - h)) / (2 * h) for i in range(3)]
-        )
+        # the crossing time's spread is a spread of the gap, independent of the path's own. The
+        # speed is the sine's across the passage (0.06 s each way, against periods of 5 s on).
+        speed = (sines[2] - sines[0]) / (2 * self.passage)
         variance = self.y_std**2 + (speed * self.t_std) ** 2
         if sine_std is not None and self.pred_k > 0:
             pred_std = np.column_stack([sine_std(i, tc[:, i]) for i in range(3)])
@@ -190,7 +192,7 @@ class Chooser:
         clear = np.where(np.isfinite(clear), clear, -np.inf)
         in_mouth = MOUTH - np.abs(self.goal_y) - k * self.goal_std
         in_mouth = np.where(np.isfinite(in_mouth), in_mouth, np.inf)
-        pred = np.column_stack([sine(i, tc[:, i]) for i in range(3)]) + at_cross
+        pred = sines[1] + at_cross
         least = np.minimum(clear.min(axis=1), in_mouth)
         return [
             Shot(s.name, float(least[j]), tuple(clear[j]), tuple(pred[j]), t)

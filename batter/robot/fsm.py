@@ -53,11 +53,12 @@ class RobotConfig:
     sigma_k: float = 1.25
     """Spreads of a clearance counted against it (1). Chosen on tuning seeds 20000 to 20499
     (``all`` on hard, balls blocked + unplayed): 37 + 3 at 1.0, 28 + 11 at 1.25, 17 + 24 at
-    1.5 with the nine strokes of that set; 23 + 4 at 1.25 with its thirteen. Blocks fall one
+    1.5 with the nine strokes of that set; 22 + 4 at 1.25 with its thirteen. Blocks fall one
     by one, where time runs out in a long wait for a hole several balls go at once."""
     pred_k: float = 2.0
-    """Standard errors of a goalie fit's prediction counted, with the stroke's spread, into
-    that spread (1): the fits' errors 1.4 s ahead run to about 3 standard errors in 1 %."""
+    """Standard errors of a goalie fit's prediction counted into a clearance's spread, with
+    the path's and the timing's (1): the fits' errors 1.4 s ahead run to about 3 standard
+    errors in 1 %."""
     settle_limit: int = 15
     """Control steps to wait for the prestroke pose to settle before giving up the shot."""
     offset_floor: float = 0.03

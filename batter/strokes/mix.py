@@ -4,9 +4,10 @@
 of the same name, the same target (goal-line y it was searched for) or the same stroke (poses
 and frames: a search for a new target may find another target's stroke the best it has), and
 says so. Two tables of one name in one source are an error naming both files; two of one
-stroke in one source play once, under the first name, and that is said too: the robot learns a
-stroke's bias in a game from its balls, and a stroke under two names would learn it twice over
-from half the balls. The robot waits in one rest pose
+stroke in one source play once, under the name of the first by file name (the other is left
+out before the mix, and its name and target with it), and that is said too: the robot learns a
+stroke's bias in a game from its balls, and a stroke under two names would learn it from half
+the balls under each. The robot waits in one rest pose
 between shots and every table's timing counts from it, so a mix of rest poses is refused with
 the command that re-measures the odd table from the others' pose.
 """
@@ -38,7 +39,8 @@ class StrokeSet:
 
     entries: tuple[LoadedTable, ...]
     replaced: tuple[str, ...]
-    """One line per table a later source replaced."""
+    """One line per table a later source replaced, and per table of one source left out as the
+    same stroke as another there."""
     doubts: tuple[str, ...] = ()
     """One line per table its own search judged not good enough to play (it still plays)."""
 
@@ -82,12 +84,14 @@ def load_set(sources: list[Path]) -> StrokeSet:
     replaced: list[str] = []
     for source in sources:
         mine: dict[str, LoadedTable] = {}
+        named: dict[str, Path] = {}
         for path in _source_files(Path(source)):
             t = load(path)
-            if t.name in mine:
+            if t.name in named:
                 raise StrokeSetError(
-                    f"two stroke tables named {t.name!r}: {mine[t.name].path} and {path}"
+                    f"two stroke tables named {t.name!r}: {named[t.name]} and {path}"
                 )
+            named[t.name] = path
             twin = next((e for e in mine.values() if same_stroke(e.table, t)), None)
             if twin is not None:
                 replaced.append(
@@ -98,12 +102,10 @@ def load_set(sources: list[Path]) -> StrokeSet:
         for new in mine.values():
             keep = []
             for old in entries:
-                if (
-                    old.table.name == new.table.name
-                    or _same_target(old.table, new.table)
-                    or same_stroke(old.table, new.table)
-                ):
+                if old.table.name == new.table.name or _same_target(old.table, new.table):
                     replaced.append(f"{new.path} replaces {old.path}")
+                elif same_stroke(old.table, new.table):
+                    replaced.append(f"{new.path} replaces {old.path} (the same stroke)")
                 else:
                     keep.append(old)
             entries = [*keep, new]

@@ -82,10 +82,11 @@ def test_a_goalie_known_less_well_clears_less():
     unsure = c.evaluate(
         0.0, still(corners), np.zeros(3), sine_std=lambda i, t: np.full(len(t), 0.04)
     )[0]
-    # Clearance to goalie 1: 0.3 - r - spread; the spread is the stroke's and k standard errors
-    # of the prediction in quadrature.
-    assert sure.per_goalie[0] == pytest.approx(0.3 - BALL_RADIUS - 0.03)
-    assert unsure.per_goalie[0] == pytest.approx(0.3 - BALL_RADIUS - np.hypot(0.03, k * 0.04))
+    # Clearance to goalie 1: 0.3 - r - sigma_k spreads; the spread is the stroke's and k
+    # standard errors of the prediction in quadrature (the goalie stands: its timing is none).
+    sk = _cfg.sigma_k
+    assert sure.per_goalie[0] == pytest.approx(0.3 - BALL_RADIUS - sk * 0.03)
+    assert unsure.per_goalie[0] == pytest.approx(0.3 - BALL_RADIUS - sk * np.hypot(0.03, k * 0.04))
 
 
 def test_a_stroke_learned_to_go_wide_is_not_played():
@@ -97,5 +98,5 @@ def test_a_stroke_learned_to_go_wide_is_not_played():
     bias = np.array([[0.15] * 3, [0.0] * 3])
     c.learned(bias, np.full((2, 3), 0.01), np.array([0.22, 0.0]), np.array([0.01, 0.01]))
     shots = {s.stroke: s for s in c.evaluate(0.0, open_right, np.zeros(3))}
-    assert shots["y+0.8"].clearance == pytest.approx(MOUTH - 1.02 - 0.01)
+    assert shots["y+0.8"].clearance == pytest.approx(MOUTH - 1.02 - _cfg.sigma_k * 0.01)
     assert c.choose(0.0, open_right, np.zeros(3)).stroke == "y-0.8"

@@ -139,7 +139,7 @@ def test_one_stroke_under_two_names_plays_once(tmp_path):
     s = load_set([DEFAULT_DIR, twin.parent])
     names = {e.table.name for e in s.entries}
     assert "search_y+0.55" in names and "search_left" not in names
-    assert s.replaced == (f"{twin} replaces {DEFAULT_DIR / 'search_left.json'}",)
+    assert s.replaced == (f"{twin} replaces {DEFAULT_DIR / 'search_left.json'} (the same stroke)",)
     # In one source: the first by file name plays, and the other is named.
     both = tmp_path / "both"
     a = copy_table(DEFAULT_DIR / "search_left.json", both / "a.json")
@@ -157,3 +157,8 @@ def test_one_stroke_under_two_names_plays_once(tmp_path):
         frames={**frames, "stroke": frames["stroke"] + 1},
     )
     assert len(load_set([both, c.parent]).entries) == 2
+    # A twin left out still holds its name in its source: a third table of that name clashes.
+    copy_table(c, both / "c.json", name="search_y+0.55")
+    with pytest.raises(BatterError) as e:
+        load_set([both])
+    assert str(b) in str(e.value) and str(both / "c.json") in str(e.value)
