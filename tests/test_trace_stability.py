@@ -7,7 +7,9 @@ The trace gained its ``ball`` and ``event`` columns after these games were first
 without those two columns each trace is byte for byte the one recorded before, whose digests
 were 84332e8a..., 3b8778ab..., 03b9e8df... and 205026ff... in the order below. The medium and
 easy games changed again when the goalie fits were trusted from 0.35 of a period instead of
-half (95ef23dd..., 70 points, and ba82f7d0... before)."""
+half (95ef23dd..., 70 points, and ba82f7d0... before). All four changed, their scores not,
+when the chooser came to add a clearance's errors in quadrature and count 1.25 spreads
+(4b66bbde..., 2eef2dcf..., 55a28510... and 5e686288... before)."""
 
 import hashlib
 import subprocess
@@ -18,14 +20,14 @@ import pytest
 from stroke_search.loop.hand import HAND_DIR
 
 GOLDEN = {
-    ("hard", 3, "none"): ("4b66bbdef996342effdbafd74fd74032159a216d2d93ac1459591fd6b9c4b86c", "50"),
+    ("hard", 3, "none"): ("29603cf4178ce9117603af4db7bf4069787d7821bfea7748155a6cbc3382e3ea", "50"),
     ("medium", 7, "none"): (
-        "2eef2dcf923c00b1a316d4bb9c0889c87783ffc43f4ffdc7059b0ca0ecc687cb",
+        "56fae6beb7eb13edb631df200e14977310b1ed4bc2411030314525442f4ab053",
         "80",
     ),
-    ("hard", 5, "all"): ("55a285104f8b34be2f6a1cc8d16c9e95239c41441e37f7e6c7bf868595b02e8f", "20"),
+    ("hard", 5, "all"): ("31711e62c481e8d3dbda4877c0507c05899fd281fd17132bbd35b8219f43efe2", "20"),
     ("easy", 2, "camera"): (
-        "5e686288273f3151e7fc7e771e21aec5ef33af9d8462425b8f772fbf0d10946f",
+        "2a7985659be796dae479e5cffa04f2fc482835b0e2813b3b4f2f722dda821efd",
         "100",
     ),
 }
