@@ -19,9 +19,11 @@ well it knows a goalie (``SineSpread``), the standard error of the goalie's pred
 ``pred_k`` times over: a fit of half a period, or one bent by a heavy-tailed camera, is trusted
 only as far as its own covariance says. The timing's part is linear in the sine's speed: the
 chase offset is taken at the table's crossing time, and at a turning point, where the speed
-is nought, 0.13 s of timing spread moves a goalie on hard by 1.5 cm, which it leaves out. The goal mouth counts as one more obstacle: its clearance is how far inside
-the mouth the ball's centre crosses the goal line, less ``sigma_k`` spreads there, so that a
-stroke the robot has learned goes wide in this game is not played for its open path.
+is nought, 0.13 s of timing spread moves a goalie on hard by 1.5 cm, which it leaves out.
+
+The goal mouth counts as one more obstacle: its clearance is how far inside the mouth the
+ball's centre crosses the goal line, less ``sigma_k`` spreads there, so that a stroke the
+robot has learned goes wide in this game is not played for its open path.
 """
 
 from __future__ import annotations

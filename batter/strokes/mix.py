@@ -7,9 +7,11 @@ says so. Two tables of one name in one source are an error naming both files; tw
 stroke in one source play once, under the name of the first by file name (the other is left
 out before the mix, and its name and target with it), and that is said too: the robot learns a
 stroke's bias in a game from its balls, and a stroke under two names would learn it from half
-the balls under each. The robot waits in one rest pose
-between shots and every table's timing counts from it, so a mix of rest poses is refused with
-the command that re-measures the odd table from the others' pose.
+the balls under each.
+
+The robot waits in one rest pose between shots and every table's timing counts from it, so a
+mix of rest poses is refused with the command that re-measures the odd table from the others'
+pose.
 """
 
 from __future__ import annotations

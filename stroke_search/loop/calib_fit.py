@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import optuna
@@ -391,7 +391,7 @@ def calibrate(problem: CalibrationProblem, settings: FitSettings | None = None) 
         sub = problem.restricted(kept, problem.world(u))
         again = polish(sub, sub.evaluate([u[determined]])[0], s)
         u[determined] = again.u
-        final = Evaluation(u, again.world, again.residuals, again.predictions, again.scatter)
+        final = replace(again, u=u)
     params = []
     for i, name in enumerate(problem.names):
         est = from_unit(name, fitted.u[i])

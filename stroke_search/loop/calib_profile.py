@@ -100,10 +100,7 @@ def _side(
             u[keep] = end.u
         else:
             end = problem.evaluate([u.copy()])[0]
-        r = (
-            problem.robust_cost(Evaluation(u.copy(), end.world, end.residuals, {}, end.scatter))
-            - c0
-        ) / unit
+        r = (problem.robust_cost(replace(end, u=u.copy())) - c0) / unit
         seen.append((x, r))
         if r >= 1.0 and first_over is None:
             # Near a minimum the rise grows as the square of the distance: its root is

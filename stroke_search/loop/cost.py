@@ -83,16 +83,21 @@ class CostTerms:
         return d
 
 
+def _goal_moments(y: np.ndarray) -> tuple[float, float]:
+    """Mean and standard deviation (m) of the goal-line crossings that happened (NaN in ``y``
+    is none); NaN, NaN if none did."""
+    reached = y[np.isfinite(y)]
+    if not reached.size:
+        return float("nan"), float("nan")
+    return float(np.mean(reached)), float(np.std(reached))
+
+
 def stroke_cost(r: RolloutResult, target_y: float, w: CostWeights | None = None) -> CostTerms:
     w = w or CostWeights()
     y = r.cross_y[:, GOAL_LINE]
     reached = np.isfinite(y)
-    if reached.any():
-        mean_y = float(np.mean(y[reached]))
-        std_y = float(np.std(y[reached]))
-        target = abs(mean_y - target_y)
-    else:
-        mean_y, std_y, target = float("nan"), float("nan"), w.unreached
+    mean_y, std_y = _goal_moments(y)
+    target = abs(mean_y - target_y) if reached.any() else w.unreached
     speeds = r.speed[np.isfinite(r.speed)]
     speed = float(speeds.mean()) if speeds.size else 0.0
     scored = r.outcome == SCORED
@@ -133,11 +138,7 @@ def rollout_costs(r: RolloutResult, target_y: float, w: CostWeights | None = Non
     speed = np.where(np.isfinite(r.speed), r.speed, 0.0)
     reached = np.isfinite(y)
     missed = r.outcome != SCORED
-    tail = (
-        _outside_mouth(float(np.mean(y[reached])), float(np.std(y[reached])))
-        if reached.any()
-        else 0.0
-    )
+    tail = _outside_mouth(*_goal_moments(y))
     return (
         np.where(reached, np.abs(y - target_y), w.unreached)
         + w.miss_weight * missed
